@@ -1,0 +1,1 @@
+"""The envbake command line (installed as envbake.cli): a thin click layer over the library."""

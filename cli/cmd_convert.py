@@ -1,0 +1,32 @@
+"""envbake convert: reproject an environment to another layout."""
+import click
+
+from .options import (cube_format_option, dds_header_option, environment_options, load,
+                      output_option, size_option)
+
+LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
+
+
+@click.command("convert")
+@click.argument("input", type=click.Path(dir_okay=False))
+@output_option
+@click.option("--layout", type=click.Choice(LAYOUTS), default=None,
+              help="Target layout (default: cube for .dds, latlong otherwise).")
+@size_option(None, "Face size (cube layouts) or width (latlong), a power of two; default keeps "
+             "the resolution.")
+@cube_format_option
+@dds_header_option
+@environment_options
+def command(input, output, layout, size, format_, dds_header, sanitize, input_space, output_space):
+    """Reproject IN to any layout, area-filtering when shrinking.
+
+    \b
+      $ envbake convert data_synthetic/sky_sun.hdr -o sky.dds --layout cube --size 128
+      $ envbake convert sky.dds -o sky_cross.exr --layout hcross
+    """
+    if layout is None:
+        layout = "cube" if output.lower().endswith(".dds") else "latlong"
+    env = load(input, sanitize, input_space, output_space)
+    from envbake.files import write_environment
+    write_environment(output, env, layout, size, format_, dds_header,
+                      attributes={"envbake:source": input, "envbake:layout": layout})

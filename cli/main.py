@@ -1,0 +1,134 @@
+"""`envbake` command group: global options, logging, and the mapping of errors to exit codes.
+
+Exit status: 0 done; 2 bad usage or bad input (one line on stderr); 1 anything else that
+failed; 130/143 interrupted. Library modules are imported inside the commands, so `--help`
+never imports numba.
+"""
+import logging
+import os
+import signal
+import sys
+
+import click
+
+from envbake._version import __version__
+from envbake.errors import EnvbakeError, InputError, UsageError
+
+log = logging.getLogger("envbake")
+
+
+class _Interrupted(BaseException):
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, frame):
+    raise _Interrupted(signum)
+
+
+class EnvbakeGroup(click.Group):
+    """Runs a command and turns envbake errors into one line on stderr and an exit status."""
+
+    def invoke(self, ctx):
+        verbose = False
+        try:
+            return super().invoke(ctx)
+        except (InputError, UsageError) as exc:
+            verbose = (ctx.obj or {}).get("verbose", 0) > 0
+            _fail(exc, 2, verbose)
+        except EnvbakeError as exc:
+            verbose = (ctx.obj or {}).get("verbose", 0) > 0
+            _fail(exc, 1, verbose)
+        except _Interrupted as exc:
+            click.echo(f"envbake: interrupted by signal {exc.signum}; no output was left behind",
+                       err=True)
+            sys.exit(128 + exc.signum)
+        except KeyboardInterrupt:
+            click.echo("envbake: interrupted; no output was left behind", err=True)
+            sys.exit(130)
+
+
+def _fail(exc, status, verbose):
+    if verbose:
+        import traceback
+        traceback.print_exc()
+    click.echo(f"envbake: error: {exc}", err=True)
+    sys.exit(status)
+
+
+class _StderrFormatter(logging.Formatter):
+    def format(self, record):
+        return f"envbake: {record.levelname.lower()}: {record.getMessage()}"
+
+
+def _configure_logging(quiet, verbose):
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_StderrFormatter())
+    log.handlers[:] = [handler]
+    log.propagate = False
+    log.setLevel(logging.ERROR if quiet else (logging.DEBUG if verbose > 1 else
+                                              logging.INFO if verbose else logging.WARNING))
+
+
+def set_threads(threads):
+    """Cap numba's worker threads (before numba is imported: through its environment variable)."""
+    if threads is None:
+        return
+    if "numba" in sys.modules:
+        import numba
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    else:
+        os.environ["NUMBA_NUM_THREADS"] = str(threads)
+
+
+@click.group(cls=EnvbakeGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="envbake")
+@click.option("--threads", type=click.IntRange(1, 1024), default=None,
+              help="Worker threads for the kernels (default: all cores). Output does not depend on it.")
+@click.option("-q", "--quiet", is_flag=True, help="Only errors on stderr, no progress bars.")
+@click.option("-v", "--verbose", count=True, help="More messages; tracebacks on errors.")
+@click.pass_context
+def cli(ctx, threads, quiet, verbose):
+    """envbake: precompute image-based lighting from an HDR environment map.
+
+    Diffuse SH irradiance, GGX-prefiltered specular cube maps and the split-sum BRDF LUT, with
+    every convention stated (see the README). Example:
+
+    \b
+      $ envbake bake data_synthetic/sky_sun.hdr -o out/
+    """
+    ctx.ensure_object(dict)
+    ctx.obj.update(threads=threads, quiet=quiet, verbose=verbose)
+    set_threads(threads)
+    _configure_logging(quiet, verbose)
+    for sig in (signal.SIGTERM,):
+        try:
+            signal.signal(sig, _on_signal)
+        except ValueError:      # not the main thread (e.g. inside a test runner's thread)
+            pass
+
+
+def _register():
+    from . import cmd_convert, cmd_info
+    for module in (cmd_info, cmd_convert):
+        cli.add_command(module.command)
+    for name in ("cmd_sh", "cmd_irradiance", "cmd_prefilter", "cmd_lut", "cmd_bake", "cmd_preview"):
+        try:
+            module = __import__(f"envbake.cli.{name}", fromlist=["command"])
+        except ModuleNotFoundError as exc:
+            if exc.name != f"envbake.cli.{name}":
+                raise
+            continue
+        cli.add_command(module.command)
+
+
+_register()
+
+
+def main():
+    cli(prog_name="envbake")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,32 @@
+"""envbake: image-based lighting precomputation (SH irradiance, GGX prefiltered specular,
+split-sum BRDF LUT) with every convention stated; see README.md and SPEC.md.
+
+The public functions are imported lazily so that `import envbake` (and `envbake --help`)
+neither imports numba nor compiles a kernel.
+"""
+from ._version import __version__
+from .errors import EnvbakeError, InputError, OutputError, UsageError
+
+_LAZY = {
+    "load_environment": ("files", "load_environment"),
+    "Environment": ("environment", "Environment"),
+    "write_cube": ("files", "write_cube"),
+    "sh": ("api", "sh"),
+    "irradiance": ("api", "irradiance"),
+    "prefilter": ("api", "prefilter"),
+    "brdf_lut": ("api", "brdf_lut"),
+    "bake": ("api", "bake"),
+    "set_threads": ("api", "set_threads"),
+}
+
+__all__ = ["__version__", "EnvbakeError", "InputError", "OutputError", "UsageError", *_LAZY]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(f".{module}", __name__), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'envbake' has no attribute {name!r}")

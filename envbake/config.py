@@ -1,0 +1,18 @@
+"""Every numba flag and numeric default in one place."""
+
+# Flags for every kernel. cache=True keeps compiled machine code next to the module so a
+# second run only loads it; fastmath stays off so results do not depend on reassociation.
+NJIT = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
+NJIT_PARALLEL = dict(NJIT, parallel=True)
+
+# Defaults of the commands (SPEC.md).
+SPECULAR_SIZE = 256
+SPECULAR_MIN_FACE = 8          # default levels run down to an 8x8 face
+IRRADIANCE_SIZE = 32
+LUT_SIZE = 128
+LUT_SAMPLES = 1024
+SH_BANDS = 3
+SH_MAX_BANDS = 8
+
+# Texel dynamic range checks.
+MAX_SIZE = 16384

@@ -1,0 +1,21 @@
+"""The one family of exceptions the library raises.
+
+The command line maps :class:`InputError` and :class:`UsageError` to exit status 2 and every
+other :class:`EnvbakeError` to exit status 1.
+"""
+
+
+class EnvbakeError(Exception):
+    """Base class of every error envbake raises on purpose."""
+
+
+class InputError(EnvbakeError):
+    """An input file is missing, unreadable, of an unsupported kind or holds bad texels."""
+
+
+class UsageError(EnvbakeError):
+    """An option or argument has a value envbake cannot work with."""
+
+
+class OutputError(EnvbakeError):
+    """An output could not be written."""

@@ -1,0 +1,154 @@
+"""Cube-map and latlong geometry exactly as SPEC.md states it.
+
+World frame: right-handed, +Y up. Cube faces in the order +X, -X, +Y, -Y, +Z, -Z. Face texel
+(col i, row j) of an n x n face has sc = 2(i + .5)/n - 1, tc = 2(j + .5)/n - 1 and looks along
+
+    +X: ( 1, -tc, -sc)   -X: (-1, -tc,  sc)
+    +Y: ( sc,  1,  tc)   -Y: ( sc, -1, -tc)
+    +Z: ( sc, -tc,  1)   -Z: (-sc, -tc, -1)
+
+which we write as  dir = axis + sc * s_axis + tc * t_axis  with the rows of FACE_BASIS.
+Latlong (cmft's mapping): u = (1 + atan2(x, -z)/pi)/2, v = acos(y)/pi, row 0 at the top.
+
+Scalar @njit functions are the building blocks of every kernel; the vectorised numpy functions
+below them serve orchestration and tests.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from .config import NJIT
+
+FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
+FACE_SHORT = ("px", "nx", "py", "ny", "pz", "nz")
+
+# FACE_BASIS[face] = (axis, s_axis, t_axis); the direction of (sc, tc) is axis + sc*s + tc*t.
+FACE_BASIS = np.array(
+    [
+        [[1, 0, 0], [0, 0, -1], [0, -1, 0]],
+        [[-1, 0, 0], [0, 0, 1], [0, -1, 0]],
+        [[0, 1, 0], [1, 0, 0], [0, 0, 1]],
+        [[0, -1, 0], [1, 0, 0], [0, 0, -1]],
+        [[0, 0, 1], [1, 0, 0], [0, -1, 0]],
+        [[0, 0, -1], [-1, 0, 0], [0, -1, 0]],
+    ],
+    dtype=np.float64,
+)
+
+
+@njit(**NJIT)
+def face_direction(face, sc, tc):
+    """Unit direction of the point (sc, tc) in [-1, 1]^2 of a face (extrapolates outside)."""
+    b = FACE_BASIS[face]
+    x = b[0, 0] + sc * b[1, 0] + tc * b[2, 0]
+    y = b[0, 1] + sc * b[1, 1] + tc * b[2, 1]
+    z = b[0, 2] + sc * b[1, 2] + tc * b[2, 2]
+    inv = 1.0 / math.sqrt(x * x + y * y + z * z)
+    return x * inv, y * inv, z * inv
+
+
+@njit(**NJIT)
+def direction_to_face(x, y, z):
+    """(face, sc, tc) of a direction: the face of its major axis (ties go to x, then y)."""
+    ax, ay, az = abs(x), abs(y), abs(z)
+    if ax >= ay and ax >= az:
+        face = 0 if x >= 0.0 else 1
+        major = ax
+    elif ay >= az:
+        face = 2 if y >= 0.0 else 3
+        major = ay
+    else:
+        face = 4 if z >= 0.0 else 5
+        major = az
+    b = FACE_BASIS[face]
+    sc = (x * b[1, 0] + y * b[1, 1] + z * b[1, 2]) / major
+    tc = (x * b[2, 0] + y * b[2, 1] + z * b[2, 2]) / major
+    return face, sc, tc
+
+
+@njit(**NJIT)
+def latlong_direction(u, v):
+    """Unit direction of latlong coordinates u, v in [0, 1] (inverse of direction_to_latlong)."""
+    phi = (2.0 * u - 1.0) * math.pi      # atan2(x, -z)
+    theta = v * math.pi                  # acos(y)
+    st = math.sin(theta)
+    return st * math.sin(phi), math.cos(theta), -st * math.cos(phi)
+
+
+@njit(**NJIT)
+def direction_to_latlong(x, y, z):
+    """Latlong (u, v) in [0, 1] of a unit direction."""
+    u = 0.5 * (1.0 + math.atan2(x, -z) / math.pi)
+    v = math.acos(min(1.0, max(-1.0, y))) / math.pi
+    return u, v
+
+
+# ---------------------------------------------------------------------------------------------
+# Vectorised versions for orchestration and tests.
+
+def texel_coords(n):
+    """Centres sc (or tc) of n texels across a face: 2(i + .5)/n - 1."""
+    return (2.0 * (np.arange(n) + 0.5) / n - 1.0)
+
+
+def cube_directions(n):
+    """Unit directions of every texel centre, shape (6, n, n, 3), indexed [face, row, col]."""
+    c = texel_coords(n)
+    sc = c[None, :, None]
+    tc = c[:, None, None]
+    out = np.empty((6, n, n, 3))
+    for face in range(6):
+        axis, s, t = FACE_BASIS[face]
+        d = axis + sc * s + tc * t
+        out[face] = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    return out
+
+
+def latlong_directions(width, height):
+    """Unit directions of every texel centre of a latlong image, shape (height, width, 3)."""
+    u = (np.arange(width) + 0.5) / width
+    v = (np.arange(height) + 0.5) / height
+    phi = (2.0 * u[None, :] - 1.0) * np.pi
+    theta = v[:, None] * np.pi
+    st = np.sin(theta)
+    return np.stack(np.broadcast_arrays(st * np.sin(phi), np.cos(theta), -st * np.cos(phi)), -1)
+
+
+def directions_to_latlong(d):
+    """Vectorised direction_to_latlong for an (..., 3) array."""
+    u = 0.5 * (1.0 + np.arctan2(d[..., 0], -d[..., 2]) / np.pi)
+    v = np.arccos(np.clip(d[..., 1], -1.0, 1.0)) / np.pi
+    return u, v
+
+
+def directions_to_face(d):
+    """Vectorised direction_to_face for an (..., 3) array: (face, sc, tc)."""
+    a = np.abs(d)
+    major_axis = np.where((a[..., 0] >= a[..., 1]) & (a[..., 0] >= a[..., 2]), 0,
+                          np.where(a[..., 1] >= a[..., 2], 1, 2))
+    major = np.take_along_axis(d, major_axis[..., None], -1)[..., 0]
+    face = 2 * major_axis + (major < 0)
+    b = FACE_BASIS[face]
+    sc = np.einsum("...k,...k->...", d, b[..., 1, :]) / np.abs(major)
+    tc = np.einsum("...k,...k->...", d, b[..., 2, :]) / np.abs(major)
+    return face, sc, tc
+
+
+def _area_element(x, y):
+    # Solid angle subtended by the face rectangle [0, x] x [0, y] at distance 1:
+    # atan(xy / sqrt(x^2 + y^2 + 1)) (e.g. Driscoll, "Cubemap texel solid angle").
+    return np.arctan2(x * y, np.sqrt(x * x + y * y + 1.0))
+
+
+def cube_solid_angles(n):
+    """Exact solid angle of every texel of an n x n face, shape (n, n); the same for all faces."""
+    e = 2.0 * np.arange(n + 1) / n - 1.0      # texel edges
+    A = _area_element(e[None, :], e[:, None])
+    return A[1:, 1:] - A[:-1, 1:] - A[1:, :-1] + A[:-1, :-1]
+
+
+def latlong_solid_angles(width, height):
+    """Exact solid angle of each texel row of a latlong image, shape (height,)."""
+    theta = np.arange(height + 1) * np.pi / height
+    return (2.0 * np.pi / width) * (np.cos(theta[:-1]) - np.cos(theta[1:]))

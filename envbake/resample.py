@@ -1,0 +1,248 @@
+"""Sampling and reprojection of environments: latlong <-> cube, with area filtering.
+
+Cube maps are sampled through *padded* faces: each face carries a one-texel border filled from
+its neighbours, so a bilinear lookup never has to leave its face and there are no seams at cube
+edges. A stack of padded cube levels (a pyramid) is stored flat, with per-level offsets and face
+sizes, so the same sampler serves one cube and a whole mip chain.
+
+Shrinking area-filters: every output texel averages k x k sub-samples, weighted by their solid
+angle, with k chosen so the sub-samples are no farther apart than the source texels; each
+sub-sample is bilinear, so a one-texel sun keeps its energy instead of aliasing.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .config import NJIT, NJIT_PARALLEL
+from .geometry import direction_to_face, direction_to_latlong, face_direction, latlong_direction
+
+
+# --------------------------------------------------------------------------- samplers
+
+@njit(**NJIT)
+def sample_latlong(img, x, y, z):
+    """Bilinear lookup of a latlong (H, W, 3) image: wraps in u, clamps at the poles."""
+    h, w = img.shape[0], img.shape[1]
+    u, v = direction_to_latlong(x, y, z)
+    fx = u * w - 0.5
+    fy = min(max(v * h - 0.5, 0.0), h - 1.0)
+    x0 = math.floor(fx)
+    ax = fx - x0
+    y0 = min(int(fy), h - 2) if h > 1 else 0
+    ay = fy - y0 if h > 1 else 0.0
+    x0 = int(x0) % w
+    x1 = (x0 + 1) % w
+    y1 = min(y0 + 1, h - 1)
+    r = np.empty(3)
+    for c in range(3):
+        top = img[y0, x0, c] * (1.0 - ax) + img[y0, x1, c] * ax
+        bot = img[y1, x0, c] * (1.0 - ax) + img[y1, x1, c] * ax
+        r[c] = top * (1.0 - ay) + bot * ay
+    return r[0], r[1], r[2]
+
+
+@njit(**NJIT)
+def sample_cube(pyr, offsets, sizes, level, x, y, z):
+    """Bilinear lookup of level `level` of a flat padded cube pyramid at direction (x, y, z)."""
+    n = sizes[level]
+    p = n + 2
+    face, sc, tc = direction_to_face(x, y, z)
+    # texel coordinates inside the padded face: centre of texel i is at i + 1
+    fx = min(max((sc + 1.0) * 0.5 * n + 0.5, 0.0), n + 1.0)
+    fy = min(max((tc + 1.0) * 0.5 * n + 0.5, 0.0), n + 1.0)
+    x0 = min(int(fx), n)
+    y0 = min(int(fy), n)
+    ax = fx - x0
+    ay = fy - y0
+    base = offsets[level] + face * p * p * 3
+    i00 = base + (y0 * p + x0) * 3
+    i10 = i00 + 3
+    i01 = i00 + p * 3
+    i11 = i01 + 3
+    w00 = (1.0 - ax) * (1.0 - ay)
+    w10 = ax * (1.0 - ay)
+    w01 = (1.0 - ax) * ay
+    w11 = ax * ay
+    r = pyr[i00] * w00 + pyr[i10] * w10 + pyr[i01] * w01 + pyr[i11] * w11
+    g = pyr[i00 + 1] * w00 + pyr[i10 + 1] * w10 + pyr[i01 + 1] * w01 + pyr[i11 + 1] * w11
+    b = pyr[i00 + 2] * w00 + pyr[i10 + 2] * w10 + pyr[i01 + 2] * w01 + pyr[i11 + 2] * w11
+    return r, g, b
+
+
+@njit(**NJIT)
+def sample_cube_trilinear(pyr, offsets, sizes, lod, x, y, z):
+    """Trilinear lookup between the two pyramid levels around `lod` (clamped to the chain)."""
+    top = sizes.shape[0] - 1
+    lod = min(max(lod, 0.0), float(top))
+    m0 = int(lod)
+    t = lod - m0
+    r, g, b = sample_cube(pyr, offsets, sizes, m0, x, y, z)
+    if t > 0.0 and m0 < top:
+        r1, g1, b1 = sample_cube(pyr, offsets, sizes, m0 + 1, x, y, z)
+        r += (r1 - r) * t
+        g += (g1 - g) * t
+        b += (b1 - b) * t
+    return r, g, b
+
+
+@njit(**NJIT)
+def _sample_face_clamped(faces, face, sc, tc):
+    n = faces.shape[1]
+    fx = min(max((sc + 1.0) * 0.5 * n - 0.5, 0.0), n - 1.0)
+    fy = min(max((tc + 1.0) * 0.5 * n - 0.5, 0.0), n - 1.0)
+    x0 = min(int(fx), max(n - 2, 0))
+    y0 = min(int(fy), max(n - 2, 0))
+    x1 = min(x0 + 1, n - 1)
+    y1 = min(y0 + 1, n - 1)
+    ax = fx - x0
+    ay = fy - y0
+    out = np.empty(3)
+    for c in range(3):
+        top = faces[face, y0, x0, c] * (1.0 - ax) + faces[face, y0, x1, c] * ax
+        bot = faces[face, y1, x0, c] * (1.0 - ax) + faces[face, y1, x1, c] * ax
+        out[c] = top * (1.0 - ay) + bot * ay
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _pad_into(faces, out, offset):
+    """Write faces (6, n, n, 3) with a one-texel border taken from the neighbouring faces."""
+    n = faces.shape[1]
+    p = n + 2
+    for fy in prange(6 * p):
+        face = fy // p
+        j = fy % p - 1
+        for i in range(-1, n + 1):
+            base = offset + ((face * p + j + 1) * p + i + 1) * 3
+            if 0 <= i < n and 0 <= j < n:
+                for c in range(3):
+                    out[base + c] = faces[face, j, i, c]
+            else:
+                # the border texel's centre lies just past the edge; look it up on the face
+                # that direction falls on
+                sc = 2.0 * (i + 0.5) / n - 1.0
+                tc = 2.0 * (j + 0.5) / n - 1.0
+                x, y, z = face_direction(face, sc, tc)
+                f2, s2, t2 = direction_to_face(x, y, z)
+                v = _sample_face_clamped(faces, f2, s2, t2)
+                for c in range(3):
+                    out[base + c] = v[c]
+
+
+@njit(**NJIT_PARALLEL)
+def _downsample_cube(faces):
+    """Halve a cube (6, n, n, 3), each output texel the solid-angle-weighted mean of its 2x2."""
+    n = faces.shape[1]
+    m = n // 2
+    out = np.empty((6, m, m, 3), np.float32)
+    for fj in prange(6 * m):
+        face = fj // m
+        j = fj % m
+        for i in range(m):
+            acc0 = 0.0
+            acc1 = 0.0
+            acc2 = 0.0
+            wsum = 0.0
+            for b in range(2):
+                for a in range(2):
+                    sc = 2.0 * (2 * i + a + 0.5) / n - 1.0
+                    tc = 2.0 * (2 * j + b + 0.5) / n - 1.0
+                    w = (1.0 + sc * sc + tc * tc) ** -1.5   # d(omega)/d(area) on the face
+                    acc0 += w * faces[face, 2 * j + b, 2 * i + a, 0]
+                    acc1 += w * faces[face, 2 * j + b, 2 * i + a, 1]
+                    acc2 += w * faces[face, 2 * j + b, 2 * i + a, 2]
+                    wsum += w
+            out[face, j, i, 0] = acc0 / wsum
+            out[face, j, i, 1] = acc1 / wsum
+            out[face, j, i, 2] = acc2 / wsum
+    return out
+
+
+# --------------------------------------------------------------------------- reprojection
+
+@njit(**NJIT_PARALLEL)
+def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width, height, k):
+    nfaces = 6 if dst_is_cube else 1
+    out = np.empty((nfaces, height, width, 3), np.float32)
+    for fj in prange(nfaces * height):
+        face = fj // height
+        j = fj % height
+        for i in range(width):
+            acc0 = 0.0
+            acc1 = 0.0
+            acc2 = 0.0
+            wsum = 0.0
+            for b in range(k):
+                for a in range(k):
+                    if dst_is_cube:
+                        sc = 2.0 * (i + (a + 0.5) / k) / width - 1.0
+                        tc = 2.0 * (j + (b + 0.5) / k) / height - 1.0
+                        x, y, z = face_direction(face, sc, tc)
+                        w = (1.0 + sc * sc + tc * tc) ** -1.5
+                    else:
+                        u = (i + (a + 0.5) / k) / width
+                        v = (j + (b + 0.5) / k) / height
+                        x, y, z = latlong_direction(u, v)
+                        w = math.sin(v * math.pi)
+                    if src_is_cube:
+                        r, g, bl = sample_cube(pyr, offsets, sizes, 0, x, y, z)
+                    else:
+                        r, g, bl = sample_latlong(src_latlong, x, y, z)
+                    acc0 += w * r
+                    acc1 += w * g
+                    acc2 += w * bl
+                    wsum += w
+            out[face, j, i, 0] = acc0 / wsum
+            out[face, j, i, 1] = acc1 / wsum
+            out[face, j, i, 2] = acc2 / wsum
+    return out
+
+
+def pad_pyramid(levels):
+    """Pack cube levels [(6, n, n, 3), ...] into a flat padded pyramid (pyr, offsets, sizes)."""
+    sizes = np.array([lv.shape[1] for lv in levels], np.int64)
+    counts = 6 * (sizes + 2) ** 2 * 3
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    pyr = np.empty(int(counts.sum()), np.float32)
+    for lv, off in zip(levels, offsets):
+        _pad_into(np.ascontiguousarray(lv, np.float32), pyr, off)
+    return pyr, offsets, sizes
+
+
+def cube_pyramid(faces, min_size=1):
+    """Mip chain of a power-of-two cube, halving down to `min_size`: list of (6, n, n, 3)."""
+    levels = [np.ascontiguousarray(faces, np.float32)]
+    while levels[-1].shape[1] > min_size and levels[-1].shape[1] % 2 == 0:
+        levels.append(_downsample_cube(levels[-1]))
+    return levels
+
+
+_EMPTY_LATLONG = np.zeros((1, 1, 3), np.float32)
+_EMPTY_PYR = (np.zeros(1, np.float32), np.zeros(1, np.int64), np.zeros(1, np.int64))
+
+
+def _supersampling(src_texel_angle, dst_texel_angle):
+    return max(1, int(math.ceil(dst_texel_angle / src_texel_angle - 1e-9)))
+
+
+def _source_args(env_kind, pixels):
+    if env_kind == "cube":
+        pyr, offsets, sizes = pad_pyramid([pixels])
+        return _EMPTY_LATLONG, pyr, offsets, sizes, True, (math.pi / 2) / pixels.shape[1]
+    img = np.ascontiguousarray(pixels, np.float32)
+    return (img,) + _EMPTY_PYR + (False, 2 * math.pi / img.shape[1])
+
+
+def to_cube(env_kind, pixels, size):
+    """Reproject a latlong (H, W, 3) or cube (6, n, n, 3) to a cube of face `size`."""
+    ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
+    k = _supersampling(src_angle, (math.pi / 2) / size)
+    return _resample(ll, pyr, offsets, sizes, is_cube, True, size, size, k)
+
+
+def to_latlong(env_kind, pixels, width):
+    """Reproject a latlong or cube to a latlong `width` x `width/2`."""
+    ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
+    k = _supersampling(src_angle, 2 * math.pi / width)
+    return _resample(ll, pyr, offsets, sizes, is_cube, False, width, width // 2, k)[0]
