@@ -84,6 +84,18 @@ def direction_to_latlong(x, y, z):
     return u, v
 
 
+@njit(**NJIT)
+def face_rect_solid_angle(x0, y0, x1, y1):
+    """Exact solid angle of the face rectangle [x0, x1] x [y0, y1] (face coordinates)."""
+    return (_area_element_scalar(x0, y0) - _area_element_scalar(x0, y1)
+            - _area_element_scalar(x1, y0) + _area_element_scalar(x1, y1))
+
+
+@njit(**NJIT)
+def _area_element_scalar(x, y):
+    return math.atan2(x * y, math.sqrt(x * x + y * y + 1.0))
+
+
 # ---------------------------------------------------------------------------------------------
 # Vectorised versions for orchestration and tests.
 

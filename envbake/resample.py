@@ -15,7 +15,8 @@ import numpy as np
 from numba import njit, prange
 
 from .config import NJIT, NJIT_PARALLEL
-from .geometry import direction_to_face, direction_to_latlong, face_direction, latlong_direction
+from .geometry import (direction_to_face, direction_to_latlong, face_direction,
+                       face_rect_solid_angle, latlong_direction)
 
 
 # --------------------------------------------------------------------------- samplers
@@ -132,7 +133,8 @@ def _pad_into(faces, out, offset):
 
 @njit(**NJIT_PARALLEL)
 def _downsample_cube(faces):
-    """Halve a cube (6, n, n, 3), each output texel the solid-angle-weighted mean of its 2x2."""
+    """Halve a cube (6, n, n, 3), each output texel the exact-solid-angle-weighted mean of its
+    2x2 texels: energy is kept exactly."""
     n = faces.shape[1]
     m = n // 2
     out = np.empty((6, m, m, 3), np.float32)
@@ -146,9 +148,9 @@ def _downsample_cube(faces):
             wsum = 0.0
             for b in range(2):
                 for a in range(2):
-                    sc = 2.0 * (2 * i + a + 0.5) / n - 1.0
-                    tc = 2.0 * (2 * j + b + 0.5) / n - 1.0
-                    w = (1.0 + sc * sc + tc * tc) ** -1.5   # d(omega)/d(area) on the face
+                    x0 = 2.0 * (2 * i + a) / n - 1.0
+                    y0 = 2.0 * (2 * j + b) / n - 1.0
+                    w = face_rect_solid_angle(x0, y0, x0 + 2.0 / n, y0 + 2.0 / n)
                     acc0 += w * faces[face, 2 * j + b, 2 * i + a, 0]
                     acc1 += w * faces[face, 2 * j + b, 2 * i + a, 1]
                     acc2 += w * faces[face, 2 * j + b, 2 * i + a, 2]
@@ -156,6 +158,24 @@ def _downsample_cube(faces):
             out[face, j, i, 0] = acc0 / wsum
             out[face, j, i, 1] = acc1 / wsum
             out[face, j, i, 2] = acc2 / wsum
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _downsample_latlong(img):
+    """Halve a latlong (H, W, 3): each output texel the solid-angle-weighted mean of its 2x2."""
+    h, w = img.shape[0] // 2, img.shape[1] // 2
+    H = img.shape[0]
+    out = np.empty((h, w, 3), np.float32)
+    for j in prange(h):
+        # row solid angles are proportional to cos(theta0) - cos(theta1)
+        wa = math.cos(math.pi * (2 * j) / H) - math.cos(math.pi * (2 * j + 1) / H)
+        wb = math.cos(math.pi * (2 * j + 1) / H) - math.cos(math.pi * (2 * j + 2) / H)
+        for i in range(w):
+            for c in range(3):
+                out[j, i, c] = (wa * (img[2 * j, 2 * i, c] + img[2 * j, 2 * i + 1, c])
+                                + wb * (img[2 * j + 1, 2 * i, c] + img[2 * j + 1, 2 * i + 1, c])
+                                ) / (2.0 * (wa + wb))
     return out
 
 
@@ -173,16 +193,27 @@ def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width,
             acc1 = 0.0
             acc2 = 0.0
             wsum = 0.0
-            for b in range(k):
-                for a in range(k):
+            kk = k
+            if not src_is_cube and k > 1:
+                # latlong texels narrow by sin(theta) towards the poles: sample more densely
+                # there so a small bright texel near a pole is not missed or hit twice
+                if dst_is_cube:
+                    x, y, z = face_direction(face, 2.0 * (i + 0.5) / width - 1.0,
+                                             2.0 * (j + 0.5) / height - 1.0)
+                else:
+                    x, y, z = latlong_direction((i + 0.5) / width, (j + 0.5) / height)
+                sin_theta = math.sqrt(max(0.0, 1.0 - y * y))
+                kk = min(int(math.ceil(k / max(sin_theta, 1.0 / k))), 4 * k)
+            for b in range(kk):
+                for a in range(kk):
                     if dst_is_cube:
-                        sc = 2.0 * (i + (a + 0.5) / k) / width - 1.0
-                        tc = 2.0 * (j + (b + 0.5) / k) / height - 1.0
+                        sc = 2.0 * (i + (a + 0.5) / kk) / width - 1.0
+                        tc = 2.0 * (j + (b + 0.5) / kk) / height - 1.0
                         x, y, z = face_direction(face, sc, tc)
                         w = (1.0 + sc * sc + tc * tc) ** -1.5
                     else:
-                        u = (i + (a + 0.5) / k) / width
-                        v = (j + (b + 0.5) / k) / height
+                        u = (i + (a + 0.5) / kk) / width
+                        v = (j + (b + 0.5) / kk) / height
                         x, y, z = latlong_direction(u, v)
                         w = math.sin(v * math.pi)
                     if src_is_cube:
@@ -222,27 +253,59 @@ _EMPTY_LATLONG = np.zeros((1, 1, 3), np.float32)
 _EMPTY_PYR = (np.zeros(1, np.float32), np.zeros(1, np.int64), np.zeros(1, np.int64))
 
 
+# Sub-samples per output texel side, per source texel: bilinear sub-samples on a grid that is
+# not aligned with the source grid keep a one-texel sun's energy to ~0.2% at 3 per texel
+# (1 per texel: errors of several percent). Before gathering, exact 2x2 reductions bring the
+# source down to at most MAX_RATIO texels per output texel, which bounds the cost.
+OVERSAMPLING = 3.0
+MAX_RATIO = 2.0
+
+
 def _supersampling(src_texel_angle, dst_texel_angle):
-    return max(1, int(math.ceil(dst_texel_angle / src_texel_angle - 1e-9)))
+    ratio = dst_texel_angle / src_texel_angle
+    return 1 if ratio <= 0.5 else max(1, int(math.ceil(OVERSAMPLING * ratio - 1e-9)))
+
+
+def _reduce(env_kind, pixels, dst_texel_angle):
+    """Exact 2x2 reductions of the source while it has more than MAX_RATIO texels per output
+    texel side."""
+    while True:
+        if env_kind == "cube":
+            n = pixels.shape[1]
+            if n % 2 or dst_texel_angle / _cube_texel_angle(n) <= MAX_RATIO:
+                return pixels
+            pixels = _downsample_cube(np.ascontiguousarray(pixels, np.float32))
+        else:
+            h, w = pixels.shape[:2]
+            if h % 2 or w % 2 or dst_texel_angle / (2 * math.pi / w) <= MAX_RATIO:
+                return pixels
+            pixels = _downsample_latlong(np.ascontiguousarray(pixels, np.float32))
+
+
+def _cube_texel_angle(n):
+    # the largest texel of a face is the central one, 2/n radians across
+    return 2.0 / n
 
 
 def _source_args(env_kind, pixels):
     if env_kind == "cube":
         pyr, offsets, sizes = pad_pyramid([pixels])
-        return _EMPTY_LATLONG, pyr, offsets, sizes, True, (math.pi / 2) / pixels.shape[1]
+        return _EMPTY_LATLONG, pyr, offsets, sizes, True, _cube_texel_angle(pixels.shape[1])
     img = np.ascontiguousarray(pixels, np.float32)
     return (img,) + _EMPTY_PYR + (False, 2 * math.pi / img.shape[1])
 
 
 def to_cube(env_kind, pixels, size):
     """Reproject a latlong (H, W, 3) or cube (6, n, n, 3) to a cube of face `size`."""
+    pixels = _reduce(env_kind, pixels, _cube_texel_angle(size))
     ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
-    k = _supersampling(src_angle, (math.pi / 2) / size)
+    k = _supersampling(src_angle, _cube_texel_angle(size))
     return _resample(ll, pyr, offsets, sizes, is_cube, True, size, size, k)
 
 
 def to_latlong(env_kind, pixels, width):
     """Reproject a latlong or cube to a latlong `width` x `width/2`."""
+    pixels = _reduce(env_kind, pixels, 2 * math.pi / width)
     ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
     k = _supersampling(src_angle, 2 * math.pi / width)
     return _resample(ll, pyr, offsets, sizes, is_cube, False, width, width // 2, k)[0]

@@ -1,0 +1,51 @@
+import os
+import shutil
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from envbake.geometry import latlong_directions
+from envbake.images import write_image
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DATA = os.path.join(REPO, "data_synthetic")
+
+
+def direction_coded(d):
+    """Colour = direction: 0.5 + 0.5 w, positive and different on every face."""
+    return (0.5 + 0.5 * d).astype(np.float32)
+
+
+@pytest.fixture
+def run():
+    """Invoke the CLI in-process; returns click's Result (exit_code, stdout, stderr)."""
+    from envbake.cli.main import cli
+
+    def _run(*args):
+        return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+    return _run
+
+
+@pytest.fixture
+def latlong_file(tmp_path):
+    """Write a latlong image and return its path: latlong_file(pixels, name)."""
+    def _write(pixels, name="env.exr"):
+        path = tmp_path / name
+        write_image(path, pixels, "float")
+        return path
+    return _write
+
+
+@pytest.fixture
+def direction_latlong(latlong_file):
+    return latlong_file(direction_coded(latlong_directions(256, 128)), "direction.exr")
+
+
+def nvddsinfo():
+    exe = shutil.which("nvddsinfo")
+    if exe is None and os.environ.get("CI"):
+        pytest.fail("nvddsinfo (Debian package libnvtt-bin) is required in CI")
+    if exe is None:
+        pytest.skip("nvddsinfo not installed (apt-get install libnvtt-bin)")
+    return exe
