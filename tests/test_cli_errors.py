@@ -1,0 +1,104 @@
+"""Bad input: one line on stderr naming the file, the problem and the fix; exit 2; no
+traceback; an existing output left untouched."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from envbake.images import write_image
+
+
+def _check_error(r, *needles, out=None, before=None):
+    assert r.exit_code == 2, (r.exit_code, r.stdout, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("envbake: error: ")
+    assert "Traceback" not in r.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+    if out is not None:
+        assert out.read_bytes() == before
+        assert [p for p in os.listdir(out.parent) if p.startswith(".")] == []
+
+
+@pytest.fixture
+def existing(tmp_path):
+    out = tmp_path / "out.dds"
+    out.write_bytes(b"previous contents")
+    return out, out.read_bytes()
+
+
+def test_missing_file(run, existing):
+    r = run("convert", "nope.exr", "-o", existing[0])
+    _check_error(r, "nope.exr", "no such file", out=existing[0], before=existing[1])
+
+
+def test_not_an_image(run, tmp_path, existing):
+    p = tmp_path / "notes.exr"
+    p.write_text("this is not an image\n" * 20)
+    _check_error(run("convert", p, "-o", existing[0]), "notes.exr", "not an image",
+                 out=existing[0], before=existing[1])
+
+
+def test_truncated_exr(run, tmp_path, existing):
+    p = tmp_path / "t.exr"
+    write_image(p, np.random.default_rng(0).uniform(0, 1, (128, 256, 3)).astype(np.float32), "float")
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    _check_error(run("convert", p, "-o", existing[0]), "t.exr", out=existing[0], before=existing[1])
+
+
+def test_unknown_aspect_lists_supported(run, latlong_file, existing):
+    p = latlong_file(np.ones((50, 70, 3), np.float32), "odd.exr")
+    _check_error(run("convert", p, "-o", existing[0]), "odd.exr", "70x50", "4:3 horizontal cross",
+                 "1:6 vertical strip", out=existing[0], before=existing[1])
+
+
+def test_cross_with_unequal_sides(run, latlong_file, existing):
+    p = latlong_file(np.ones((97, 128, 3), np.float32), "cross.exr")
+    _check_error(run("convert", p, "-o", existing[0]), "cross.exr", "hcross", "not square",
+                 out=existing[0], before=existing[1])
+
+
+def test_nan_and_inf_texels_and_sanitize(run, latlong_file, existing):
+    px = np.ones((32, 64, 3), np.float32)
+    px[3, 4, 0] = np.nan
+    px[5, 6, 1] = np.inf
+    px[7, 8, 2] = -1
+    p = latlong_file(px, "bad.exr")
+    _check_error(run("convert", p, "-o", existing[0]), "bad.exr", "1 NaN", "1 Inf", "--sanitize",
+                 out=existing[0], before=existing[1])
+    r = run("convert", p, "-o", existing[0], "--sanitize", "--size", 8)
+    assert r.exit_code == 0
+    assert "replaced 1 NaN, 1 Inf and 1 negative" in r.stderr
+    assert existing[0].read_bytes()[:4] == b"DDS "
+
+
+def test_non_power_of_two_size(run, direction_latlong, existing):
+    r = run("convert", direction_latlong, "-o", existing[0], "--size", 100)
+    assert r.exit_code == 2 and "100 is not a power of two" in r.stderr
+    assert existing[0].read_bytes() == existing[1]
+
+
+def test_unsupported_dds_format(run, tmp_path, existing):
+    from envbake import dds
+    data = bytearray(dds.encode_dds([np.ones((6, 4, 4, 4), np.float32)], "rgba16f", cube=True))
+    data[128:132] = (71).to_bytes(4, "little")
+    p = tmp_path / "bc1.dds"
+    p.write_bytes(bytes(data))
+    _check_error(run("convert", p, "-o", existing[0]), "bc1.dds", "BC1_UNORM", out=existing[0],
+                 before=existing[1])
+
+
+def test_traceback_only_with_verbose(tmp_path):
+    env = dict(os.environ)
+    base = [sys.executable, "-m", "envbake.cli.main"]
+    r = subprocess.run(base + ["convert", str(tmp_path / "missing.exr"), "-o", str(tmp_path / "o.dds")],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+    r = subprocess.run(base + ["-v", "convert", str(tmp_path / "missing.exr"), "-o", str(tmp_path / "o.dds")],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" in r.stderr
+    assert not (tmp_path / "o.dds").exists()
