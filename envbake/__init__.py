@@ -17,6 +17,8 @@ _LAZY = {
     "brdf_lut": ("api", "brdf_lut"),
     "bake": ("api", "bake"),
     "set_threads": ("api", "set_threads"),
+    "SHCoefficients": ("api", "SHCoefficients"),
+    "api": ("api", None),
 }
 
 __all__ = ["__version__", "EnvbakeError", "InputError", "OutputError", "UsageError", *_LAZY]
@@ -26,7 +28,8 @@ def __getattr__(name):
     if name in _LAZY:
         import importlib
         module, attr = _LAZY[name]
-        value = getattr(importlib.import_module(f".{module}", __name__), attr)
+        mod = importlib.import_module(f".{module}", __name__)
+        value = mod if attr is None else getattr(mod, attr)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'envbake' has no attribute {name!r}")

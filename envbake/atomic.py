@@ -16,6 +16,7 @@ def atomic_target(path):
     base = os.path.basename(path)
     ext = os.path.splitext(base)[1]
     try:
+        os.makedirs(directory, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{base}.", suffix=f".tmp{ext}", dir=directory)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write here: {exc.strerror}") from None

@@ -43,3 +43,37 @@ def sample_latlong_nearest(img, d):
     c = np.clip((u * w).astype(int), 0, w - 1)
     r = np.clip((v * h).astype(int), 0, h - 1)
     return img[r, c]
+
+
+# ------------------------------------------------------------------ spherical harmonics
+
+def spec_sh3(d):
+    """The nine SPEC.md basis functions, constants as printed there."""
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    return np.stack([
+        0.282095 * np.ones_like(x),
+        0.488603 * y, 0.488603 * z, 0.488603 * x,
+        1.092548 * x * y, 1.092548 * y * z, 0.315392 * (3 * z * z - 1),
+        1.092548 * x * z, 0.546274 * (x * x - y * y)], -1)
+
+
+def latlong_texels(img):
+    """(directions (N, 3), solid angles (N,), radiance (N, 3)) of every latlong texel."""
+    from envbake.geometry import latlong_directions, latlong_solid_angles
+    h, w = img.shape[:2]
+    d = latlong_directions(w, h).reshape(-1, 3)
+    omega = np.repeat(latlong_solid_angles(w, h), w)
+    return d, omega, img.reshape(-1, 3).astype(np.float64)
+
+
+def sh_project(img, basis):
+    """L_k = sum_texels L Y_k omega, as one matrix product."""
+    d, omega, L = latlong_texels(img)
+    return basis(d).T @ (L * omega[:, None])
+
+
+def clamped_cosine_irradiance(img, normals):
+    """E/pi = (1/pi) sum_texels L max(0, n.w) omega, brute force."""
+    d, omega, L = latlong_texels(img)
+    cos = np.maximum(normals.reshape(-1, 3) @ d.T, 0)
+    return (cos @ (L * omega[:, None]) / np.pi).reshape(normals.shape)

@@ -1,0 +1,288 @@
+"""Real spherical harmonics and SH irradiance (Ramamoorthi & Hanrahan 2001).
+
+Basis (SPEC.md): real, orthonormal, no Condon-Shortley phase, index k = l*l + l + m, polar axis
++Z of the world frame:
+
+    Y_lm = sqrt(2) K_lm Q_l^|m|(z) Re[(x + iy)^m]        m > 0
+    Y_l0 =         K_l0 Q_l^0(z)
+    Y_lm = sqrt(2) K_lm Q_l^|m|(z) Im[(x + iy)^|m|]      m < 0
+
+with K_lm = sqrt((2l+1)/(4 pi) (l-|m|)!/(l+|m|)!) and Q_l^m = P_l^m / sin^m(theta) the
+associated Legendre function without the phase, from the usual recurrences
+Q_m^m = (2m-1)!!, Q_{m+1}^m = (2m+1) z Q_m^m, (l-m) Q_l^m = (2l-1) z Q_{l-1}^m - (l+m-1) Q_{l-2}^m.
+
+Radiance coefficients L_lm = sum over texels of L Y_lm omega (exact texel solid angles).
+Irradiance E(n) = sum A_l L_lm Y_lm(n), A_l the clamped-cosine's zonal coefficients; every
+irradiance envbake stores is E/pi, so the stored coefficients are (A_l/pi) w_l L_lm.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .config import NJIT, NJIT_PARALLEL, SH_MAX_BANDS
+from .errors import UsageError
+from .geometry import cube_directions, cube_solid_angles, face_direction, latlong_direction
+
+BASIS_SENTENCE = ("real, orthonormal, no Condon-Shortley phase, ordered by band l then m = -l..l; "
+                  "Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x, "
+                  "Y2-2 = 1.092548 xy, Y2-1 = 1.092548 yz, Y20 = 0.315392 (3z^2 - 1), "
+                  "Y21 = 1.092548 xz, Y22 = 0.546274 (x^2 - y^2); world frame right-handed, +Y up")
+WINDOWS = ("none", "hann", "lanczos", "sinc4")
+
+
+def normalisation(bands):
+    """K_lm for 0 <= m <= l < bands, shape (bands, bands)."""
+    K = np.zeros((bands, bands))
+    for l in range(bands):
+        for m in range(l + 1):
+            K[l, m] = math.sqrt((2 * l + 1) / (4 * math.pi) * math.factorial(l - m) / math.factorial(l + m))
+    return K
+
+
+@njit(**NJIT)
+def sh_eval(bands, K, x, y, z, out):
+    """Write Y_k(x, y, z), k < bands^2, into out (see the module docstring)."""
+    sqrt2 = math.sqrt(2.0)
+    c = 1.0           # Re (x + iy)^m
+    s = 0.0           # Im (x + iy)^m
+    qmm = 1.0         # Q_m^m = (2m - 1)!!
+    for m in range(bands):
+        if m > 0:
+            c, s = c * x - s * y, c * y + s * x
+            qmm *= 2 * m - 1
+        q2 = 0.0
+        q1 = 0.0
+        for l in range(m, bands):
+            if l == m:
+                q = qmm
+            elif l == m + 1:
+                q = (2 * m + 1) * z * qmm
+            else:
+                q = ((2 * l - 1) * z * q1 - (l + m - 1) * q2) / (l - m)
+            q2 = q1
+            q1 = q
+            base = l * l + l
+            if m == 0:
+                out[base] = K[l, 0] * q
+            else:
+                out[base + m] = sqrt2 * K[l, m] * q * c
+                out[base - m] = sqrt2 * K[l, m] * q * s
+
+
+def sh_basis(bands, dirs):
+    """Y_k for an (..., 3) array of unit directions: (..., bands^2)."""
+    K = normalisation(bands)
+    flat = np.ascontiguousarray(dirs.reshape(-1, 3), np.float64)
+    return _basis_kernel(bands, K, flat).reshape(dirs.shape[:-1] + (bands * bands,))
+
+
+@njit(**NJIT_PARALLEL)
+def _basis_kernel(bands, K, dirs):
+    out = np.empty((dirs.shape[0], bands * bands))
+    for i in prange(dirs.shape[0]):
+        sh_eval(bands, K, dirs[i, 0], dirs[i, 1], dirs[i, 2], out[i])
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _project_latlong(img, bands, K):
+    h, w = img.shape[0], img.shape[1]
+    nk = bands * bands
+    partial = np.zeros((h, nk, 3))
+    for j in prange(h):
+        y_row = np.empty(nk)
+        t0 = math.pi * j / h
+        t1 = math.pi * (j + 1) / h
+        omega = (2.0 * math.pi / w) * (math.cos(t0) - math.cos(t1))
+        v = (j + 0.5) / h
+        for i in range(w):
+            x, y, z = latlong_direction((i + 0.5) / w, v)
+            sh_eval(bands, K, x, y, z, y_row)
+            for k in range(nk):
+                f = y_row[k] * omega
+                partial[j, k, 0] += img[j, i, 0] * f
+                partial[j, k, 1] += img[j, i, 1] * f
+                partial[j, k, 2] += img[j, i, 2] * f
+    return partial
+
+
+@njit(**NJIT_PARALLEL)
+def _project_cube(faces, omega, bands, K):
+    n = faces.shape[1]
+    nk = bands * bands
+    partial = np.zeros((6 * n, nk, 3))
+    for fj in prange(6 * n):
+        face = fj // n
+        j = fj % n
+        y_row = np.empty(nk)
+        tc = 2.0 * (j + 0.5) / n - 1.0
+        for i in range(n):
+            x, y, z = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
+            sh_eval(bands, K, x, y, z, y_row)
+            for k in range(nk):
+                f = y_row[k] * omega[j, i]
+                partial[fj, k, 0] += faces[face, j, i, 0] * f
+                partial[fj, k, 1] += faces[face, j, i, 1] * f
+                partial[fj, k, 2] += faces[face, j, i, 2] * f
+    return partial
+
+
+def check_bands(bands):
+    if not 1 <= bands <= SH_MAX_BANDS:
+        raise UsageError(f"--bands {bands} is out of range; use 1 to {SH_MAX_BANDS}")
+
+
+def project(env_kind, pixels, bands=3):
+    """Radiance coefficients L_lm, shape (bands^2, 3), of a latlong or cube environment."""
+    check_bands(bands)
+    K = normalisation(bands)
+    img = np.ascontiguousarray(pixels, np.float32)
+    if env_kind == "cube":
+        partial = _project_cube(img, cube_solid_angles(img.shape[1]), bands, K)
+    else:
+        partial = _project_latlong(img, bands, K)
+    # rows summed here, in a fixed order, so the result does not depend on the thread count
+    return partial.sum(axis=0)
+
+
+def band_of(bands):
+    """Band l of each coefficient index k < bands^2."""
+    return np.repeat(np.arange(bands), 2 * np.arange(bands) + 1)
+
+
+def cosine_lobe(bands):
+    """A_l of the clamped cosine max(0, cos): pi, 2pi/3, then 0 for odd l and, for even l,
+    2 pi (-1)^(l/2 - 1) / ((l + 2)(l - 1)) * l! / (2^l ((l/2)!)^2)  (Ramamoorthi & Hanrahan)."""
+    A = np.zeros(bands)
+    for l in range(bands):
+        if l == 0:
+            A[l] = math.pi
+        elif l == 1:
+            A[l] = 2 * math.pi / 3
+        elif l % 2 == 0:
+            A[l] = (2 * math.pi * (-1) ** (l // 2 - 1) / ((l + 2) * (l - 1))
+                    * math.factorial(l) / (2 ** l * math.factorial(l // 2) ** 2))
+    return A
+
+
+def window_weights(kind, strength, bands):
+    """Per-band window w_l, x = strength * l / bands (strength 0: no windowing; at strength =
+    bands every band above 0 is gone). hann: (1 + cos pi x)/2; lanczos: sinc x; sinc4: sinc^4 x
+    (Sloan, "Stupid Spherical Harmonics Tricks", 2008), all 0 for x >= 1."""
+    if kind not in WINDOWS:
+        raise UsageError(f"--window {kind!r} is not one of auto, {', '.join(WINDOWS)}")
+    l = np.arange(bands, dtype=np.float64)
+    if kind == "none" or strength <= 0:
+        return np.ones(bands)
+    x = strength * l / bands
+    sinc = np.sinc(x)          # numpy's sinc is sin(pi x)/(pi x)
+    w = {"hann": 0.5 * (1 + np.cos(np.pi * np.minimum(x, 1))), "lanczos": sinc, "sinc4": sinc ** 4}[kind]
+    return np.where(x < 1, w, 0.0)
+
+
+def irradiance_coefficients(radiance, window):
+    """Coefficients of the stored irradiance E/pi: (A_l / pi) w_l L_lm."""
+    bands = int(round(math.sqrt(radiance.shape[0])))
+    w = window_weights(window["kind"], window.get("strength", 0.0), bands)
+    return ((cosine_lobe(bands) / math.pi) * w)[band_of(bands)][:, None] * radiance
+
+
+_CHECK_DIRECTIONS = {}
+
+
+def _check_basis(bands):
+    if bands not in _CHECK_DIRECTIONS:
+        _CHECK_DIRECTIONS[bands] = sh_basis(bands, cube_directions(64).reshape(-1, 3))
+    return _CHECK_DIRECTIONS[bands]
+
+
+def min_irradiance(radiance, window):
+    """Smallest E/pi of any channel over 6 x 64 x 64 directions."""
+    bands = int(round(math.sqrt(radiance.shape[0])))
+    return float((_check_basis(bands) @ irradiance_coefficients(radiance, window)).min())
+
+
+def auto_window(radiance, kind="hann"):
+    """The weakest window (smallest strength) whose irradiance is non-negative everywhere;
+    {'kind': 'none'} when the plain SH already is."""
+    bands = int(round(math.sqrt(radiance.shape[0])))
+    tolerance = 0.0
+    if min_irradiance(radiance, {"kind": "none"}) >= tolerance:
+        return {"kind": "none", "auto": True}
+    lo, hi = 0.0, float(bands)      # at strength = bands only the constant band is left
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if min_irradiance(radiance, {"kind": kind, "strength": mid}) >= tolerance:
+            hi = mid
+        else:
+            lo = mid
+    return {"kind": kind, "strength": hi, "auto": True}
+
+
+def resolve_window(radiance, kind, strength=None):
+    """The window dict written to the JSON: auto, none, or a kind with a strength."""
+    if kind == "auto":
+        return auto_window(radiance)
+    if kind == "none":
+        return {"kind": "none"}
+    window_weights(kind, 1.0, 1)
+    if strength is None:
+        strength = 1.0
+    if not 0 <= strength <= SH_MAX_BANDS:
+        raise UsageError(f"--window-strength {strength} is out of range 0..{SH_MAX_BANDS}")
+    return {"kind": kind, "strength": float(strength)}
+
+
+def evaluate_cube(coefficients, size):
+    """Evaluate coefficients (bands^2, 3) at every texel of a cube: (6, size, size, 3)."""
+    bands = int(round(math.sqrt(coefficients.shape[0])))
+    basis = sh_basis(bands, cube_directions(size))
+    return np.ascontiguousarray(basis @ coefficients, np.float32)
+
+
+# --------------------------------------------------------------------------- exact irradiance
+
+@njit(**NJIT_PARALLEL)
+def _cosine_convolve(out_dirs, src_dirs, src_energy):
+    """E/pi at each out_dirs[i] = (1/pi) sum_j L_j omega_j max(0, n . w_j)."""
+    m = out_dirs.shape[0]
+    out = np.empty((m, 3), np.float32)
+    inv_pi = 1.0 / math.pi
+    for i in prange(m):
+        nx, ny, nz = out_dirs[i, 0], out_dirs[i, 1], out_dirs[i, 2]
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for j in range(src_dirs.shape[0]):
+            c = nx * src_dirs[j, 0] + ny * src_dirs[j, 1] + nz * src_dirs[j, 2]
+            if c > 0.0:
+                a0 += c * src_energy[j, 0]
+                a1 += c * src_energy[j, 1]
+                a2 += c * src_energy[j, 2]
+        out[i, 0] = a0 * inv_pi
+        out[i, 1] = a1 * inv_pi
+        out[i, 2] = a2 * inv_pi
+    return out
+
+
+def exact_irradiance(env_kind, pixels, size, source_size=64):
+    """Irradiance cube (E/pi) by direct clamped-cosine convolution of the environment, after
+    exact (energy-keeping) 2x2 reductions to at most `source_size` per face (or 4x width)."""
+    from .geometry import latlong_directions, latlong_solid_angles
+    from .resample import _downsample_cube, _downsample_latlong
+    img = np.ascontiguousarray(pixels, np.float32)
+    if env_kind == "cube":
+        while img.shape[1] > source_size and img.shape[1] % 2 == 0:
+            img = _downsample_cube(img)
+        dirs = cube_directions(img.shape[1]).reshape(-1, 3)
+        omega = np.broadcast_to(cube_solid_angles(img.shape[1]), img.shape[:3]).reshape(-1)
+    else:
+        while img.shape[1] > 4 * source_size and img.shape[1] % 2 == 0 and img.shape[0] % 2 == 0:
+            img = _downsample_latlong(img)
+        h, w = img.shape[:2]
+        dirs = latlong_directions(w, h).reshape(-1, 3)
+        omega = np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1)
+    energy = img.reshape(-1, 3).astype(np.float64) * omega[:, None]
+    out = _cosine_convolve(cube_directions(size).reshape(-1, 3), np.ascontiguousarray(dirs), energy)
+    return out.reshape(6, size, size, 3)
