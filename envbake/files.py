@@ -200,3 +200,29 @@ def inspect_file(path):
         info["envbake"] = {k: (list(v) if isinstance(v, tuple) else v)
                            for k, v in envbake_attrs.items()}
     return info
+
+
+def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
+    """Write a BRDF LUT (N, N, 2 or 3): .exr float32, .dds rg16f/rg32f (rgba with a third
+    channel), .png 16-bit RGB (B = 0 without the cloth term; values clamp to [0, 1])."""
+    ext = _ext(path)
+    layout = "R = bias, G = scale + bias" if multiscatter else "R = scale, G = bias"
+    attributes = {"envbake:kind": "split-sum BRDF LUT", "envbake:channels": layout
+                  + (", B = Charlie sheen DFG" if lut.shape[2] == 3 else ""),
+                  "envbake:axes": "column = NoV (c+.5)/N, row 0 first = roughness (r+.5)/N, alpha = roughness^2"}
+    if ext == ".dds":
+        if lut.shape[2] == 3:
+            format = {"rg16f": "rgba16f", "rg32f": "rgba32f"}.get(format, format)
+        elif format not in dds.WRITABLE_LUT:
+            raise UsageError(f"--format {format} is not a LUT format; use rg16f or rg32f")
+        from .atomic import write_bytes
+        write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
+                                         legacy=(dds_header == "legacy")))
+    elif ext == ".exr":
+        images.write_image(path, lut, "float", attributes)
+    elif ext == ".png":
+        rgb = np.zeros(lut.shape[:2] + (3,), np.float32)
+        rgb[..., :lut.shape[2]] = lut
+        images.write_image(path, np.clip(rgb, 0, 1), "uint16")
+    else:
+        raise UsageError(f"{path}: a LUT is written as .exr, .dds or .png, not {ext or 'no extension'}")

@@ -77,3 +77,43 @@ def clamped_cosine_irradiance(img, normals):
     d, omega, L = latlong_texels(img)
     cos = np.maximum(normals.reshape(-1, 3) @ d.T, 0)
     return (cos @ (L * omega[:, None]) / np.pi).reshape(normals.shape)
+
+
+# ------------------------------------------------------------------ split-sum LUT
+
+def split_sum_lut(size, n_theta=256, n_phi=128):
+    """(scale, bias) per texel centre by a midpoint grid over the classic GGX warp
+    h ~ D(h)(n.h) (another sampler and warp than the kernel's), with the SPEC's terms written
+    out: GGX D, height-correlated Smith G2, Schlick Fresnel. Symmetric in phi, so phi in [0, pi]."""
+    # u1 = 1 - (1 - s)^3 crowds the grid towards grazing h, where grazing views have their
+    # sharp features
+    s = (np.arange(n_theta) + 0.5) / n_theta
+    u2 = (np.arange(n_phi) + 0.5) / n_phi * 0.5
+    s, u2 = [a.ravel() for a in np.meshgrid(s, u2, indexing="ij")]
+    u1 = 1 - (1 - s) ** 3
+    jac = 3 * (1 - s) ** 2
+    out = np.zeros((size, size, 2))
+    for r in range(size):
+        alpha = ((r + 0.5) / size) ** 2
+        a2 = alpha * alpha
+        cos_h = np.sqrt((1 - u1) / (1 + (a2 - 1) * u1))
+        sin_h = np.sqrt(1 - cos_h ** 2)
+        phi = 2 * np.pi * u2
+        h = np.stack([sin_h * np.cos(phi), sin_h * np.sin(phi), cos_h], -1)
+        NoV = (np.arange(size) + 0.5) / size
+        v = np.stack([np.sqrt(1 - NoV ** 2), np.zeros(size), NoV], -1)
+        VoH = v @ h.T                                        # (size, samples)
+        NoH = h[:, 2][None, :]
+        NoL = 2 * VoH * NoH - NoV[:, None]
+        ok = (NoL > 0) & (VoH > 0)
+        NoLc = np.where(ok, NoL, 1.0)
+        NoVb = NoV[:, None]
+        lam_v = np.sqrt(NoVb ** 2 * (1 - a2) + a2)
+        lam_l = np.sqrt(NoLc ** 2 * (1 - a2) + a2)
+        vis = 0.5 / (NoLc * lam_v + NoVb * lam_l)
+        # f cos / pdf(l), pdf(l) = D NoH / (4 VoH)
+        g_vis = np.where(ok, vis * 4 * NoLc * VoH / NoH, 0.0)
+        fc = (1 - VoH) ** 5
+        out[r, :, 0] = ((1 - fc) * g_vis * jac).mean(1)
+        out[r, :, 1] = (fc * g_vis * jac).mean(1)
+    return out

@@ -1,0 +1,32 @@
+"""envbake lut: the split-sum BRDF lookup table."""
+import click
+
+from .options import dds_header_option, output_option
+
+
+@click.command("lut")
+@output_option
+@click.option("--size", type=click.IntRange(1, 4096), default=128, show_default=True,
+              help="Width and height of the LUT.")
+@click.option("--samples", type=click.IntRange(1, 1 << 20), default=None,
+              help="Samples per texel (default 2048).")
+@click.option("--multiscatter", is_flag=True,
+              help="Store R = bias, G = scale + bias for multiple-scattering compensation.")
+@click.option("--cloth", is_flag=True, help="Add B = the Charlie sheen DFG term.")
+@click.option("--format", "format_", type=click.Choice(["rg16f", "rg32f"]), default="rg16f",
+              show_default=True, help="DDS pixel format (rgba16f/rgba32f with --cloth).")
+@dds_header_option
+def command(output, size, samples, multiscatter, cloth, format_, dds_header):
+    """Write the split-sum BRDF LUT: column NoV = (c+.5)/N, row 0 first = roughness (r+.5)/N.
+
+    R = scale, G = bias: specular = prefiltered * (F0 * R + G). Written as .exr (float32),
+    .dds or .png (16-bit).
+
+    \b
+      $ envbake lut -o brdf_lut.dds --size 128
+      $ envbake lut -o brdf_lut_ms.exr --multiscatter --cloth
+    """
+    import envbake
+    from envbake.files import write_lut
+    lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
+    write_lut(output, lut, format_, dds_header, multiscatter=multiscatter)
