@@ -49,6 +49,39 @@ def sky_with_sun(d, sky_mean):
     return img
 
 
+def sky_sun_latlong(width):
+    """The sky_sun environment at any width (benchmarks use 1024 and 4096)."""
+    d = latlong_directions(width, width // 2)
+    return sky_with_sun(d, float(sky(d).mean()))
+
+
+def city_latlong(width, seed=7):
+    """An 'ordinary' environment with detail at every scale: sky, a skyline of blocks of
+    random brightness with lit windows, and a street; no sun."""
+    rng = np.random.default_rng(seed)
+    h = width // 2
+    d = latlong_directions(width, h)
+    img = sky(d)
+    u = (np.arange(width) + 0.5) / width
+    v = (np.arange(h) + 0.5) / h
+    elevation = 0.5 - v                                   # +0.5 zenith .. -0.5 nadir (x pi)
+    x = 0.0
+    while x < 1.0:
+        w = rng.uniform(0.01, 0.05)
+        top = rng.uniform(0.02, 0.2)
+        cols = (u >= x) & (u < x + w)
+        rows = (elevation < top) & (elevation > -0.02)
+        block = np.outer(rows, cols)
+        img[block] = rng.uniform(0.05, 0.6) * np.array([1.0, 0.95, 0.9])
+        windows = block & (np.sin(v * h * 0.9)[:, None] > 0.6) & (np.sin(u * width * 1.3)[None, :] > 0.3)
+        windows &= rng.uniform(size=block.shape) > 0.3
+        img[windows] = rng.uniform(2.0, 8.0) * np.array([1.0, 0.85, 0.6])
+        x += w + rng.uniform(0.0, 0.01)
+    street = elevation <= -0.02
+    img[street] *= (0.6 + 0.4 * (np.sin(u * 40 * np.pi) > 0))[None, :, None]
+    return img.astype(np.float32)
+
+
 def main():
     write_image(os.path.join(HERE, "constant.exr"), np.ones((32, 64, 3), np.float32), "float")
     write_image(os.path.join(HERE, "direction.exr"), direction_coded(latlong_directions(128, 64)),

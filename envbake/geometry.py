@@ -39,11 +39,20 @@ FACE_BASIS = np.array(
 
 @njit(**NJIT)
 def face_direction(face, sc, tc):
-    """Unit direction of the point (sc, tc) in [-1, 1]^2 of a face (extrapolates outside)."""
-    b = FACE_BASIS[face]
-    x = b[0, 0] + sc * b[1, 0] + tc * b[2, 0]
-    y = b[0, 1] + sc * b[1, 1] + tc * b[2, 1]
-    z = b[0, 2] + sc * b[1, 2] + tc * b[2, 2]
+    """Unit direction of the point (sc, tc) in [-1, 1]^2 of a face (extrapolates outside).
+    Written out case by case (the rows of FACE_BASIS) so kernels index no array."""
+    if face == 0:
+        x, y, z = 1.0, -tc, -sc
+    elif face == 1:
+        x, y, z = -1.0, -tc, sc
+    elif face == 2:
+        x, y, z = sc, 1.0, tc
+    elif face == 3:
+        x, y, z = sc, -1.0, -tc
+    elif face == 4:
+        x, y, z = sc, -tc, 1.0
+    else:
+        x, y, z = -sc, -tc, -1.0
     inv = 1.0 / math.sqrt(x * x + y * y + z * z)
     return x * inv, y * inv, z * inv
 
@@ -53,18 +62,19 @@ def direction_to_face(x, y, z):
     """(face, sc, tc) of a direction: the face of its major axis (ties go to x, then y)."""
     ax, ay, az = abs(x), abs(y), abs(z)
     if ax >= ay and ax >= az:
-        face = 0 if x >= 0.0 else 1
-        major = ax
-    elif ay >= az:
-        face = 2 if y >= 0.0 else 3
-        major = ay
-    else:
-        face = 4 if z >= 0.0 else 5
-        major = az
-    b = FACE_BASIS[face]
-    sc = (x * b[1, 0] + y * b[1, 1] + z * b[1, 2]) / major
-    tc = (x * b[2, 0] + y * b[2, 1] + z * b[2, 2]) / major
-    return face, sc, tc
+        inv = 1.0 / ax
+        if x >= 0.0:
+            return 0, -z * inv, -y * inv
+        return 1, z * inv, -y * inv
+    if ay >= az:
+        inv = 1.0 / ay
+        if y >= 0.0:
+            return 2, x * inv, z * inv
+        return 3, x * inv, -z * inv
+    inv = 1.0 / az
+    if z >= 0.0:
+        return 4, x * inv, -y * inv
+    return 5, -x * inv, -y * inv
 
 
 @njit(**NJIT)

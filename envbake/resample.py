@@ -35,20 +35,21 @@ def sample_latlong(img, x, y, z):
     x0 = int(x0) % w
     x1 = (x0 + 1) % w
     y1 = min(y0 + 1, h - 1)
-    r = np.empty(3)
-    for c in range(3):
-        top = img[y0, x0, c] * (1.0 - ax) + img[y0, x1, c] * ax
-        bot = img[y1, x0, c] * (1.0 - ax) + img[y1, x1, c] * ax
-        r[c] = top * (1.0 - ay) + bot * ay
-    return r[0], r[1], r[2]
+    w00 = (1.0 - ax) * (1.0 - ay)
+    w10 = ax * (1.0 - ay)
+    w01 = (1.0 - ax) * ay
+    w11 = ax * ay
+    r = img[y0, x0, 0] * w00 + img[y0, x1, 0] * w10 + img[y1, x0, 0] * w01 + img[y1, x1, 0] * w11
+    g = img[y0, x0, 1] * w00 + img[y0, x1, 1] * w10 + img[y1, x0, 1] * w01 + img[y1, x1, 1] * w11
+    b = img[y0, x0, 2] * w00 + img[y0, x1, 2] * w10 + img[y1, x0, 2] * w01 + img[y1, x1, 2] * w11
+    return r, g, b
 
 
 @njit(**NJIT)
-def sample_cube(pyr, offsets, sizes, level, x, y, z):
-    """Bilinear lookup of level `level` of a flat padded cube pyramid at direction (x, y, z)."""
+def sample_cube_face(pyr, offsets, sizes, level, face, sc, tc):
+    """Bilinear lookup of level `level` of a flat padded cube pyramid at face coordinates."""
     n = sizes[level]
     p = n + 2
-    face, sc, tc = direction_to_face(x, y, z)
     # texel coordinates inside the padded face: centre of texel i is at i + 1
     fx = min(max((sc + 1.0) * 0.5 * n + 0.5, 0.0), n + 1.0)
     fy = min(max((tc + 1.0) * 0.5 * n + 0.5, 0.0), n + 1.0)
@@ -56,19 +57,23 @@ def sample_cube(pyr, offsets, sizes, level, x, y, z):
     y0 = min(int(fy), n)
     ax = fx - x0
     ay = fy - y0
-    base = offsets[level] + face * p * p * 3
-    i00 = base + (y0 * p + x0) * 3
-    i10 = i00 + 3
+    i00 = offsets[level] + ((face * p + y0) * p + x0) * 3
     i01 = i00 + p * 3
-    i11 = i01 + 3
     w00 = (1.0 - ax) * (1.0 - ay)
     w10 = ax * (1.0 - ay)
     w01 = (1.0 - ax) * ay
     w11 = ax * ay
-    r = pyr[i00] * w00 + pyr[i10] * w10 + pyr[i01] * w01 + pyr[i11] * w11
-    g = pyr[i00 + 1] * w00 + pyr[i10 + 1] * w10 + pyr[i01 + 1] * w01 + pyr[i11 + 1] * w11
-    b = pyr[i00 + 2] * w00 + pyr[i10 + 2] * w10 + pyr[i01 + 2] * w01 + pyr[i11 + 2] * w11
+    r = pyr[i00] * w00 + pyr[i00 + 3] * w10 + pyr[i01] * w01 + pyr[i01 + 3] * w11
+    g = pyr[i00 + 1] * w00 + pyr[i00 + 4] * w10 + pyr[i01 + 1] * w01 + pyr[i01 + 4] * w11
+    b = pyr[i00 + 2] * w00 + pyr[i00 + 5] * w10 + pyr[i01 + 2] * w01 + pyr[i01 + 5] * w11
     return r, g, b
+
+
+@njit(**NJIT)
+def sample_cube(pyr, offsets, sizes, level, x, y, z):
+    """Bilinear lookup of level `level` of a flat padded cube pyramid at direction (x, y, z)."""
+    face, sc, tc = direction_to_face(x, y, z)
+    return sample_cube_face(pyr, offsets, sizes, level, face, sc, tc)
 
 
 @njit(**NJIT)
@@ -78,9 +83,10 @@ def sample_cube_trilinear(pyr, offsets, sizes, lod, x, y, z):
     lod = min(max(lod, 0.0), float(top))
     m0 = int(lod)
     t = lod - m0
-    r, g, b = sample_cube(pyr, offsets, sizes, m0, x, y, z)
+    face, sc, tc = direction_to_face(x, y, z)
+    r, g, b = sample_cube_face(pyr, offsets, sizes, m0, face, sc, tc)
     if t > 0.0 and m0 < top:
-        r1, g1, b1 = sample_cube(pyr, offsets, sizes, m0 + 1, x, y, z)
+        r1, g1, b1 = sample_cube_face(pyr, offsets, sizes, m0 + 1, face, sc, tc)
         r += (r1 - r) * t
         g += (g1 - g) * t
         b += (b1 - b) * t
@@ -182,7 +188,8 @@ def _downsample_latlong(img):
 # --------------------------------------------------------------------------- reprojection
 
 @njit(**NJIT_PARALLEL)
-def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width, height, k):
+def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width, height, k,
+              max_density):
     nfaces = 6 if dst_is_cube else 1
     out = np.empty((nfaces, height, width, 3), np.float32)
     for fj in prange(nfaces * height):
@@ -193,7 +200,8 @@ def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width,
             acc1 = 0.0
             acc2 = 0.0
             wsum = 0.0
-            kk = k
+            ka = k
+            kb = k
             if not src_is_cube and k > 1:
                 # latlong texels narrow by sin(theta) towards the poles: sample more densely
                 # there so a small bright texel near a pole is not missed or hit twice
@@ -203,17 +211,25 @@ def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width,
                 else:
                     x, y, z = latlong_direction((i + 0.5) / width, (j + 0.5) / height)
                 sin_theta = math.sqrt(max(0.0, 1.0 - y * y))
-                kk = min(int(math.ceil(k / max(sin_theta, 1.0 / k))), 4 * k)
-            for b in range(kk):
-                for a in range(kk):
+                dense = min(int(math.ceil(k / max(sin_theta, 1.0 / k))), max_density * k)
+                if not dst_is_cube:
+                    ka = dense           # latlong output: the narrowing is along u only
+                elif face == 2 or face == 3:
+                    ka = dense           # the pole faces: both axes cross meridians
+                    kb = dense
+                else:
+                    ka = dense           # side faces: meridians run along tc, so sc needs it
+            for b in range(kb):
+                for a in range(ka):
                     if dst_is_cube:
-                        sc = 2.0 * (i + (a + 0.5) / kk) / width - 1.0
-                        tc = 2.0 * (j + (b + 0.5) / kk) / height - 1.0
+                        sc = 2.0 * (i + (a + 0.5) / ka) / width - 1.0
+                        tc = 2.0 * (j + (b + 0.5) / kb) / height - 1.0
                         x, y, z = face_direction(face, sc, tc)
-                        w = (1.0 + sc * sc + tc * tc) ** -1.5
+                        q = 1.0 + sc * sc + tc * tc
+                        w = 1.0 / (q * math.sqrt(q))       # d(omega)/d(area) on the face
                     else:
-                        u = (i + (a + 0.5) / kk) / width
-                        v = (j + (b + 0.5) / kk) / height
+                        u = (i + (a + 0.5) / ka) / width
+                        v = (j + (b + 0.5) / kb) / height
                         x, y, z = latlong_direction(u, v)
                         w = math.sin(v * math.pi)
                     if src_is_cube:
@@ -295,12 +311,14 @@ def _source_args(env_kind, pixels):
     return (img,) + _EMPTY_PYR + (False, 2 * math.pi / img.shape[1])
 
 
-def to_cube(env_kind, pixels, size):
-    """Reproject a latlong (H, W, 3) or cube (6, n, n, 3) to a cube of face `size`."""
+def to_cube(env_kind, pixels, size, max_density=4):
+    """Reproject a latlong (H, W, 3) or cube (6, n, n, 3) to a cube of face `size`.
+    max_density: how many times denser than elsewhere a latlong is sampled near its poles
+    (where its texels narrow); 1 is cheapest, for sources without small bright spots."""
     pixels = _reduce(env_kind, pixels, _cube_texel_angle(size))
     ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
     k = _supersampling(src_angle, _cube_texel_angle(size))
-    return _resample(ll, pyr, offsets, sizes, is_cube, True, size, size, k)
+    return _resample(ll, pyr, offsets, sizes, is_cube, True, size, size, k, max_density)
 
 
 def to_latlong(env_kind, pixels, width):
@@ -308,4 +326,4 @@ def to_latlong(env_kind, pixels, width):
     pixels = _reduce(env_kind, pixels, 2 * math.pi / width)
     ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
     k = _supersampling(src_angle, 2 * math.pi / width)
-    return _resample(ll, pyr, offsets, sizes, is_cube, False, width, width // 2, k)[0]
+    return _resample(ll, pyr, offsets, sizes, is_cube, False, width, width // 2, k, 4)[0]

@@ -117,3 +117,36 @@ def split_sum_lut(size, n_theta=256, n_phi=128):
         out[r, :, 0] = ((1 - fc) * g_vis * jac).mean(1)
         out[r, :, 1] = (fc * g_vis * jac).mean(1)
     return out
+
+
+# ------------------------------------------------------------------ specular prefilter
+
+def ggx_d(NoH, alpha):
+    a2 = alpha * alpha
+    f = NoH * NoH * (a2 - 1) + 1
+    return a2 / (np.pi * f * f)
+
+
+def source_texels(kind, pixels):
+    """(directions, solid angles, radiance) of every texel of a latlong or cube environment."""
+    from envbake.geometry import cube_directions, cube_solid_angles
+    if kind == "latlong":
+        return latlong_texels(pixels)
+    n = pixels.shape[1]
+    d = cube_directions(n).reshape(-1, 3)
+    omega = np.broadcast_to(cube_solid_angles(n), (6, n, n)).reshape(-1)
+    return d, omega, pixels.reshape(-1, 3).astype(np.float64)
+
+
+def prefilter_brute_force(kind, pixels, out_dirs, alpha, chunk=256):
+    """SPEC.md's definition summed over every source texel, for each direction r of out_dirs:
+    sum L D(h) (r.l)+ omega / sum D(h) (r.l)+ omega, h = normalize(r + l)."""
+    d, omega, L = source_texels(kind, pixels)
+    r = out_dirs.reshape(-1, 3)
+    out = np.empty((r.shape[0], 3))
+    for s in range(0, r.shape[0], chunk):
+        cos = r[s:s + chunk] @ d.T                       # r . l
+        NoH = np.sqrt(np.clip((1 + cos) / 2, 0, 1))     # r . normalize(r + l)
+        w = ggx_d(NoH, alpha) * np.maximum(cos, 0) * omega
+        out[s:s + chunk] = (w @ L) / w.sum(1, keepdims=True)
+    return out.reshape(out_dirs.shape)

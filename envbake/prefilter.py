@@ -1,0 +1,379 @@
+"""GGX-prefiltered specular cube maps: the first factor of the split sum (Karis 2013).
+
+Level i of L holds perceptual roughness r_i = i/(L-1), alpha = r_i^2, and with n = v = r a
+texel of direction r stores (SPEC.md)
+
+    +-------------------------------------------------+
+    |            integral L(l) D(h) (r.l)+ dl         |
+    |  P(r) = ---------------------------------       |
+    |              integral D(h) (r.l)+ dl            |
+    +-------------------------------------------------+     h = normalize(r + l)
+
+The weight D(h)(r.l)+ depends only on the angle between r and l, so P is a convolution of
+the sphere with a zonal kernel. We split the environment in two, L = L_res + L_hot:
+
+- L_hot: the few texels far brighter than the rest (a sun 30,000x the sky, lamps). Each is a
+  point of energy E_j = L_hot,j omega_j at its direction; per level they are merged into
+  clusters much smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ / C(alpha), is
+  exact up to the cluster size: no fireflies, no blotches, energy kept.
+- L_res = L min(1, T/Y): the rest, with luminance at most T. Its part is estimated by
+  importance sampling h ~ D(h)(n.h) with Hammersley points and *filtered* importance sampling
+  (Krivanek & Colbert 2008): each sample reads the source pyramid at the level whose texel
+  solid angle matches the sample's, lod = 1/2 log2(omega_s / omega_p) + 1, with
+  omega_s = 1 / (N pdf(l)), pdf(l) = D / 4 (n = v), omega_p = 4 pi / (6 S^2):
+
+      +-----------------------------------------+
+      |              sum L_res(l_k) (n.l_k)     |
+      |  P_res(r) = ------------------------    |
+      |                  sum (n.l_k)            |
+      +-----------------------------------------+
+
+  With n = v = r every texel uses the same samples in its own tangent frame, so the sample
+  set (directions, weights, lods) is computed once per level.
+
+C(alpha) = integral D(h)(n.l)+ dl = 4 integral_0^{1/(1+a^2)} (2 c(u) - 1) du with the GGX
+sampling map c(u) = cos^2 theta_h = (1 - u)/(1 + (a^2 - 1) u), by quadrature.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .brdf import d_ggx
+from .config import NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
+from .errors import UsageError
+from .geometry import (cube_directions, cube_solid_angles, directions_to_face, face_direction,
+                       latlong_directions, latlong_solid_angles)
+from .resample import cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
+from .sampling import hammersley, sample_ggx_half_vector
+
+HOT_RATIO = 64.0        # texels brighter than this times the mean luminance are points
+MAX_HOT = 1 << 14       # at most this many hot texels (the threshold rises past it)
+DEFAULT_SAMPLES = 256   # per texel and level
+LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
+                        # 2-4x more accurate at the same cost (benchmarks/)
+MAX_SOURCE_SIZE = 512
+DIRECT_BUDGET = 40e6    # texel pairs up to which a level sums a coarse mip instead of sampling
+
+
+# --------------------------------------------------------------------------- level setup
+
+def default_levels(size):
+    """Levels from `size` down to an 8 x 8 face (SPEC.md): 256 -> 6."""
+    return max(1, int(math.log2(size / SPECULAR_MIN_FACE)) + 1) if size >= SPECULAR_MIN_FACE else 1
+
+
+def roughness_of_levels(levels):
+    return [i / (levels - 1) if levels > 1 else 0.0 for i in range(levels)]
+
+
+def normalisation(alpha, steps=200000):
+    """C(alpha) = integral of D(h) (n.l)+ dl over the sphere (see the module docstring)."""
+    a2 = alpha * alpha
+    u_max = 1.0 / (1.0 + a2)
+    u = (np.arange(steps) + 0.5) / steps * u_max
+    c = (1.0 - u) / (1.0 + (a2 - 1.0) * u)
+    return float(4.0 * np.mean(2.0 * c - 1.0) * u_max)
+
+
+def sample_set(alpha, samples, source_size, top_lod):
+    """Tangent-frame light directions (M, 3), their n.l (M,) and source lods (M,) of the
+    Hammersley samples of GGX with n.l > 0."""
+    omega_p = 4.0 * math.pi / (6.0 * source_size * source_size)
+    dirs, nol, lod = [], [], []
+    for k in range(samples):
+        u1, u2 = hammersley(k, samples)
+        hx, hy, hz = sample_ggx_half_vector(u1, u2, alpha)
+        lz = 2.0 * hz * hz - 1.0                          # l = 2 (n.h) h - n
+        if lz <= 0.0:
+            continue
+        pdf = d_ggx(hz, alpha) / 4.0                      # pdf(l) = D (n.h) / (4 v.h), n = v
+        omega_s = 1.0 / (samples * pdf)
+        lod.append(min(max(0.5 * math.log2(omega_s / omega_p) + LOD_BIAS, 0.0), top_lod))
+        dirs.append((2.0 * hz * hx, 2.0 * hz * hy, lz))
+        nol.append(lz)
+    return (np.array(dirs, np.float64).reshape(-1, 3), np.array(nol, np.float64),
+            np.array(lod, np.float64))
+
+
+# --------------------------------------------------------------------------- hot texels
+
+def _texel_geometry(kind, shape, index):
+    """Directions and solid angles of the texels at flat `index` of a latlong or cube."""
+    if kind == "latlong":
+        h, w = shape[:2]
+        row, col = np.divmod(index, w)
+        phi = (2.0 * (col + 0.5) / w - 1.0) * math.pi
+        theta = (row + 0.5) / h * math.pi
+        d = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
+        return d, latlong_solid_angles(w, h)[row]
+    n = shape[1]
+    face, rest = np.divmod(index, n * n)
+    row, col = np.divmod(rest, n)
+    return cube_directions_at(n, face, row, col), cube_solid_angles(n)[row, col]
+
+
+def cube_directions_at(n, face, row, col):
+    from .geometry import FACE_BASIS
+    sc = 2.0 * (col + 0.5) / n - 1.0
+    tc = 2.0 * (row + 0.5) / n - 1.0
+    b = FACE_BASIS[face]
+    d = b[:, 0] + sc[:, None] * b[:, 1] + tc[:, None] * b[:, 2]
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def _mean_luminance(kind, lum):
+    if kind == "latlong":
+        h, w = lum.shape
+        return float((lum.sum(axis=1, dtype=np.float64) * latlong_solid_angles(w, h)).sum() / (4 * math.pi))
+    n = lum.shape[1]
+    return float((lum.sum(axis=0, dtype=np.float64) * cube_solid_angles(n)).sum() / (4 * math.pi))
+
+
+def split_hot(kind, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT):
+    """(residual pixels, hot directions (M, 3), hot energies (M, 3)): L = L_res + L_hot with
+    L_res = L min(1, T/Y), T = ratio x mean luminance (raised to keep at most max_hot texels)."""
+    lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
+    threshold = ratio * _mean_luminance(kind, lum)
+    flat = lum.reshape(-1)
+    if threshold <= 0:
+        return pixels, np.zeros((0, 3)), np.zeros((0, 3))
+    hot = np.flatnonzero(flat > threshold)
+    if hot.size > max_hot:
+        threshold = float(np.partition(flat[hot], hot.size - max_hot)[hot.size - max_hot])
+        hot = np.flatnonzero(flat > threshold)
+    if hot.size == 0:
+        return pixels, np.zeros((0, 3)), np.zeros((0, 3))
+    scale = (threshold / flat[hot]).astype(np.float32)          # L_res / L of the hot texels
+    residual = pixels.reshape(-1, 3).copy()
+    hot_radiance = residual[hot].astype(np.float64) * (1.0 - scale[:, None])
+    residual[hot] *= scale[:, None]
+    dirs, omega = _texel_geometry(kind, pixels.shape, hot)
+    return residual.reshape(pixels.shape), dirs, hot_radiance * omega[:, None]
+
+
+def splat_points(dirs, energy, n):
+    """A cube (6, n, n, 3) holding each point's energy over the solid angle of the texel its
+    direction falls in: the radiance that keeps the energy exactly."""
+    out = np.zeros((6, n, n, 3), np.float32)
+    if dirs.shape[0]:
+        face, sc, tc = directions_to_face(dirs)
+        col = np.clip(((sc + 1) * 0.5 * n).astype(np.int64), 0, n - 1)
+        row = np.clip(((tc + 1) * 0.5 * n).astype(np.int64), 0, n - 1)
+        acc = np.zeros((6, n, n, 3))
+        np.add.at(acc, (face, row, col), energy / cube_solid_angles(n)[row, col][:, None])
+        out += acc.astype(np.float32)
+    return out
+
+
+def reduce_cube(faces, size):
+    """Exact 2x2 reductions of a power-of-two cube down to face `size`."""
+    from .resample import _downsample_cube
+    while faces.shape[1] > size:
+        faces = _downsample_cube(np.ascontiguousarray(faces, np.float32))
+    return faces
+
+
+def cluster_points(dirs, energy, weights, cell_angle):
+    """Merge points into the cells of a cube grid whose texels are about cell_angle across:
+    energy summed, direction the luminance-weighted mean. Deterministic (sorted by cell)."""
+    if dirs.shape[0] == 0:
+        return dirs, energy
+    grid = int(min(4096, 2 ** math.ceil(math.log2(max(1.0, 2.0 / cell_angle)))))
+    face, sc, tc = directions_to_face(dirs)
+    col = np.clip(((sc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
+    row = np.clip(((tc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
+    keys, inverse = np.unique((face * grid + row) * grid + col, return_inverse=True)
+    e = np.zeros((keys.size, 3))
+    np.add.at(e, inverse, energy)
+    lum = np.maximum(energy @ weights, 1e-300)
+    d = np.zeros((keys.size, 3))
+    np.add.at(d, inverse, dirs * lum[:, None])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return d, e
+
+
+# --------------------------------------------------------------------------- the kernel
+
+@njit(**NJIT)
+def tangent_frame(x, y, z):
+    """Orthonormal t, b with t x b = (x, y, z) (Duff et al. 2017, "Building an Orthonormal
+    Basis, Revisited")."""
+    sign = 1.0 if z >= 0.0 else -1.0
+    a = -1.0 / (sign + z)
+    b = x * y * a
+    return (1.0 + sign * x * x * a, sign * b, -sign * x), (b, sign + y * y * a, -y)
+
+
+@njit(**NJIT_PARALLEL)
+def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
+                     p_dirs, p_energy, alpha):
+    nf = face1 - face0
+    out = np.empty((nf, n, n, 3), np.float32)
+    nsamples = s_dirs.shape[0]
+    npoints = p_dirs.shape[0]
+    wsum = 0.0
+    for k in range(nsamples):
+        wsum += s_nol[k]
+    for fj in prange(nf * n):
+        face = face0 + fj // n
+        j = fj % n
+        tc = 2.0 * (j + 0.5) / n - 1.0
+        for i in range(n):
+            rx, ry, rz = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
+            t, b = tangent_frame(rx, ry, rz)
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            for k in range(nsamples):
+                lx = t[0] * s_dirs[k, 0] + b[0] * s_dirs[k, 1] + rx * s_dirs[k, 2]
+                ly = t[1] * s_dirs[k, 0] + b[1] * s_dirs[k, 1] + ry * s_dirs[k, 2]
+                lz = t[2] * s_dirs[k, 0] + b[2] * s_dirs[k, 1] + rz * s_dirs[k, 2]
+                cr, cg, cb = sample_cube_trilinear(pyr, offsets, sizes, s_lod[k], lx, ly, lz)
+                a0 += cr * s_nol[k]
+                a1 += cg * s_nol[k]
+                a2 += cb * s_nol[k]
+            a0 /= wsum
+            a1 /= wsum
+            a2 /= wsum
+            # hot points: energy E_j (already divided by C(alpha)) times D(h) (r.w)+
+            for p in range(npoints):
+                c = rx * p_dirs[p, 0] + ry * p_dirs[p, 1] + rz * p_dirs[p, 2]
+                if c > 0.0:
+                    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+                    a0 += p_energy[p, 0] * w
+                    a1 += p_energy[p, 1] * w
+                    a2 += p_energy[p, 2] * w
+            out[fj // n, j, i, 0] = a0
+            out[fj // n, j, i, 1] = a1
+            out[fj // n, j, i, 2] = a2
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _direct_faces(n, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
+    """P(r) summed over the texels of a coarse source mip: sum L_j omega_j w / sum omega_j w,
+    w = D(h)(r.w_j)+, plus the hot points (energies already divided by C(alpha))."""
+    nf = face1 - face0
+    out = np.empty((nf, n, n, 3), np.float32)
+    for fj in prange(nf * n):
+        face = face0 + fj // n
+        j = fj % n
+        tc = 2.0 * (j + 0.5) / n - 1.0
+        for i in range(n):
+            rx, ry, rz = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            wsum = 0.0
+            for s in range(src_dirs.shape[0]):
+                c = rx * src_dirs[s, 0] + ry * src_dirs[s, 1] + rz * src_dirs[s, 2]
+                if c > 0.0:
+                    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+                    a0 += src_energy[s, 0] * w
+                    a1 += src_energy[s, 1] * w
+                    a2 += src_energy[s, 2] * w
+                    wsum += src_energy[s, 3] * w
+            a0 /= wsum
+            a1 /= wsum
+            a2 /= wsum
+            for p in range(p_dirs.shape[0]):
+                c = rx * p_dirs[p, 0] + ry * p_dirs[p, 1] + rz * p_dirs[p, 2]
+                if c > 0.0:
+                    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+                    a0 += p_energy[p, 0] * w
+                    a1 += p_energy[p, 1] * w
+                    a2 += p_energy[p, 2] * w
+            out[fj // n, j, i, 0] = a0
+            out[fj // n, j, i, 1] = a1
+            out[fj // n, j, i, 2] = a2
+    return out
+
+
+def lobe_width(alpha):
+    """Angle from r at which D(h)(r.l) falls to half its peak: about 1.29 alpha for small
+    alpha (tan theta_h = 0.64 alpha, theta_l = 2 theta_h), 60 degrees at alpha = 1."""
+    return min(2.0 * math.atan(0.6436 * alpha), math.pi / 3)
+
+
+def direct_source_size(alpha):
+    """Face size of the mip whose texels are at most 1/6 of the lobe across (2/m radians)."""
+    return 2 ** math.ceil(math.log2(12.0 / lobe_width(alpha)))
+
+
+# --------------------------------------------------------------------------- orchestration
+
+def check_options(size, levels):
+    if size < 1 or size & (size - 1) or size > 16384:
+        raise UsageError(f"--size {size} is not a power of two from 1 to 16384")
+    max_levels = int(math.log2(size)) + 1
+    if not 1 <= levels <= max_levels:
+        raise UsageError(f"--levels {levels} does not fit a {size} face: use 1 to {max_levels} "
+                         f"(each level halves the face)")
+
+
+def default_source_size(env):
+    width = env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1]
+    return int(min(MAX_SOURCE_SIZE, max(16, 2 ** int(math.log2(max(1, width // 4))))))
+
+
+def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, source_size=None,
+                          clamp=None, progress=None):
+    """The specular mip chain of `env`: a list of (6, n, n, 3) float32, level i holding
+    perceptual roughness i/(L-1). progress(level, done_faces, total_faces) is called between
+    chunks of work."""
+    levels = default_levels(size) if levels is None else levels
+    check_options(size, levels)
+    samples = DEFAULT_SAMPLES if samples is None else samples
+    if not 1 <= samples <= 1 << 20:
+        raise UsageError(f"--samples {samples} is out of range 1..1048576")
+    source_size = default_source_size(env) if source_size is None else source_size
+    if source_size < 1 or source_size & (source_size - 1) or source_size > 4096:
+        raise UsageError(f"--source-size {source_size} is not a power of two from 1 to 4096")
+    weights = env.luminance_weights()
+    pixels = env.pixels
+    if clamp is not None:
+        if not clamp > 0:
+            raise UsageError(f"--clamp {clamp} must be a positive luminance")
+        lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
+        pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
+    # One reprojection of the residual at the larger of the two sizes; the hot texels are
+    # splatted (energy exact) into level 0 and kept as points for the other levels.
+    residual, hot_dirs, hot_energy = split_hot(env.kind, pixels, weights)
+    big = max(size, source_size)
+    residual_cube = to_cube(env.kind, residual, big, max_density=1)   # its bright spots are the points
+    del residual
+    level0 = residual_cube + splat_points(hot_dirs, hot_energy, big)
+    chain = [reduce_cube(level0, size)]
+    if progress:
+        progress(0, 6, 6)
+    if levels == 1:
+        return chain
+    pyramid = cube_pyramid(reduce_cube(residual_cube, source_size))
+    pyr, offsets, sizes = pad_pyramid(pyramid)
+    top_lod = float(len(pyramid) - 1)
+    for level, roughness in enumerate(roughness_of_levels(levels)[1:], start=1):
+        alpha = roughness * roughness
+        n = max(1, size >> level)
+        p_dirs, p_energy = cluster_points(hot_dirs, hot_energy, weights, alpha / 8.0)
+        p_energy = p_energy / normalisation(alpha)
+        m = min(direct_source_size(alpha), source_size)
+        direct = 6 * n * n * 3 * m * m <= DIRECT_BUDGET
+        if direct:
+            mip = pyramid[int(math.log2(source_size // m))]
+            src_dirs = cube_directions(m).reshape(-1, 3)
+            omega = np.broadcast_to(cube_solid_angles(m), (6, m, m)).reshape(-1, 1)
+            src = np.concatenate([mip.reshape(-1, 3) * omega, omega], axis=1)
+        else:
+            s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size, top_lod)
+        faces = []
+        for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
+            if direct:
+                faces.append(_direct_faces(n, face, face + 1, src_dirs, src, p_dirs, p_energy, alpha))
+            else:
+                faces.append(_prefilter_faces(n, face, face + 1, s_dirs, s_nol, s_lod, pyr,
+                                              offsets, sizes, p_dirs, p_energy, alpha))
+            if progress:
+                progress(level, face + 1, 6)
+        chain.append(np.concatenate(faces))
+    return chain
