@@ -110,16 +110,8 @@ def cli(ctx, threads, quiet, verbose):
 
 
 def _register():
-    from . import cmd_convert, cmd_info
-    for module in (cmd_info, cmd_convert):
-        cli.add_command(module.command)
-    for name in ("cmd_sh", "cmd_irradiance", "cmd_prefilter", "cmd_lut", "cmd_bake", "cmd_preview"):
-        try:
-            module = __import__(f"envbake.cli.{name}", fromlist=["command"])
-        except ModuleNotFoundError as exc:
-            if exc.name != f"envbake.cli.{name}":
-                raise
-            continue
+    from . import cmd_convert, cmd_info, cmd_irradiance, cmd_lut, cmd_prefilter, cmd_sh
+    for module in (cmd_info, cmd_convert, cmd_sh, cmd_irradiance, cmd_prefilter, cmd_lut):
         cli.add_command(module.command)
 
 

@@ -110,7 +110,7 @@ def prefilter(env, size=256, levels=None, samples=None, source_size=None, clamp=
               progress=None):
     """The GGX-prefiltered specular mip chain: a list of (6, n, n, 3), level i of L holding
     perceptual roughness i/(L-1)."""
-    from .prefilter import prefilter_environment
+    from .specular import prefilter_environment
     return prefilter_environment(_environment(env), size=size, levels=levels, samples=samples,
                                  source_size=source_size, clamp=clamp, progress=progress)
 
@@ -123,7 +123,7 @@ def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
 
 def bake(inputs, out_dir, **options):
     """Every output of envbake for one or more environments, plus manifest.json."""
-    from .bake import bake as _bake
+    from .baking import bake as _bake
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
     return _bake(list(inputs), out_dir, **options)

@@ -43,12 +43,13 @@ from .brdf import d_ggx
 from .config import NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from .errors import UsageError
 from .geometry import (cube_directions, cube_solid_angles, directions_to_face, face_direction,
-                       latlong_directions, latlong_solid_angles)
+                       latlong_solid_angles)
 from .resample import cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
 from .sampling import hammersley, sample_ggx_half_vector
 
 HOT_RATIO = 64.0        # texels brighter than this times the mean luminance are points
 MAX_HOT = 1 << 14       # at most this many hot texels (the threshold rises past it)
+SPLAT_SUBPOINTS = 4     # each hot texel is 4 x 4 points
 DEFAULT_SAMPLES = 256   # per texel and level
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
@@ -98,28 +99,30 @@ def sample_set(alpha, samples, source_size, top_lod):
 
 # --------------------------------------------------------------------------- hot texels
 
-def _texel_geometry(kind, shape, index):
-    """Directions and solid angles of the texels at flat `index` of a latlong or cube."""
+def _texel_points(kind, shape, index, sub=1):
+    """Directions (len(index) * sub^2, 3) of a sub x sub grid of points inside each texel at
+    flat `index` of a latlong or cube (texel-major), and each texel's solid angle."""
+    offsets = (np.arange(sub) + 0.5) / sub
     if kind == "latlong":
         h, w = shape[:2]
         row, col = np.divmod(index, w)
-        phi = (2.0 * (col + 0.5) / w - 1.0) * math.pi
-        theta = (row + 0.5) / h * math.pi
-        d = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
-        return d, latlong_solid_angles(w, h)[row]
+        u = (col[:, None, None] + offsets[None, None, :]) / w
+        v = (row[:, None, None] + offsets[None, :, None]) / h
+        phi = (2.0 * u - 1.0) * math.pi
+        theta = v * math.pi
+        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.sin(phi), np.cos(theta),
+                                         -np.sin(theta) * np.cos(phi)), -1)
+        return d.reshape(-1, 3), latlong_solid_angles(w, h)[row]
+    from .geometry import FACE_BASIS
     n = shape[1]
     face, rest = np.divmod(index, n * n)
     row, col = np.divmod(rest, n)
-    return cube_directions_at(n, face, row, col), cube_solid_angles(n)[row, col]
-
-
-def cube_directions_at(n, face, row, col):
-    from .geometry import FACE_BASIS
-    sc = 2.0 * (col + 0.5) / n - 1.0
-    tc = 2.0 * (row + 0.5) / n - 1.0
+    sc = 2.0 * (col[:, None, None] + offsets[None, None, :]) / n - 1.0
+    tc = 2.0 * (row[:, None, None] + offsets[None, :, None]) / n - 1.0
     b = FACE_BASIS[face]
-    d = b[:, 0] + sc[:, None] * b[:, 1] + tc[:, None] * b[:, 2]
-    return d / np.linalg.norm(d, axis=1, keepdims=True)
+    d = b[:, None, None, 0] + sc[..., None] * b[:, None, None, 1] + tc[..., None] * b[:, None, None, 2]
+    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    return d.reshape(-1, 3), cube_solid_angles(n)[row, col]
 
 
 def _mean_luminance(kind, lum):
@@ -130,9 +133,11 @@ def _mean_luminance(kind, lum):
     return float((lum.sum(axis=0, dtype=np.float64) * cube_solid_angles(n)).sum() / (4 * math.pi))
 
 
-def split_hot(kind, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT):
+def split_hot(kind, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_SUBPOINTS):
     """(residual pixels, hot directions (M, 3), hot energies (M, 3)): L = L_res + L_hot with
-    L_res = L min(1, T/Y), T = ratio x mean luminance (raised to keep at most max_hot texels)."""
+    L_res = L min(1, T/Y), T = ratio x mean luminance (raised to keep at most max_hot texels).
+    Each hot texel is sub x sub points sharing its energy, so that splatting them into a cube
+    of about the same resolution covers texels evenly."""
     lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
     threshold = ratio * _mean_luminance(kind, lum)
     flat = lum.reshape(-1)
@@ -148,8 +153,9 @@ def split_hot(kind, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT):
     residual = pixels.reshape(-1, 3).copy()
     hot_radiance = residual[hot].astype(np.float64) * (1.0 - scale[:, None])
     residual[hot] *= scale[:, None]
-    dirs, omega = _texel_geometry(kind, pixels.shape, hot)
-    return residual.reshape(pixels.shape), dirs, hot_radiance * omega[:, None]
+    dirs, omega = _texel_points(kind, pixels.shape, hot, sub)
+    energy = np.repeat(hot_radiance * (omega / (sub * sub))[:, None], sub * sub, axis=0)
+    return residual.reshape(pixels.shape), dirs, energy
 
 
 def splat_points(dirs, energy, n):
