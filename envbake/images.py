@@ -159,41 +159,29 @@ def exr_cube_chain(levels):
     return strips
 
 
-def write_exr_cubes(path, cubes, pixel_type="half", attributes=None, part_attributes=None):
-    """Write one or more cube mip chains as a tiled, MIP-mapped OpenEXR cube env map (one part
-    per cube). cubes: list of [(6, n, n, C) per level]; attribute 'envbake:levels' is set to
-    the number of given levels."""
+def write_exr_cube(path, levels, pixel_type="half", attributes=None):
+    """Write one cube mip chain [(6, n, n, C) per level] as a tiled, MIP-mapped OpenEXR cube
+    env map; attribute 'envbake:levels' is the number of given (roughness) levels."""
     path = os.fspath(path)
-    chains = [exr_cube_chain(c) for c in cubes]
-    n = cubes[0][0].shape[1]
-    channels = cubes[0][0].shape[3]
-    tile = min(64, n)
-    specs = []
-    for i, c in enumerate(cubes):
-        attrs = dict(attributes or {})
-        attrs.update((part_attributes or [{}] * len(cubes))[i])
-        attrs["envbake:levels"] = len(c)
-        spec = _spec(n, 6 * n, channels, pixel_type, attrs)
-        spec.tile_width = spec.tile_height = tile
-        spec.attribute("textureformat", CUBE_TEXTUREFORMAT)
-        spec.attribute("compression", "zip")
-        if len(cubes) > 1:
-            spec.attribute("name", f"cube{i}")
-        specs.append(spec)
+    chain = exr_cube_chain(levels)
+    n = levels[0].shape[1]
+    attrs = dict(attributes or {})
+    attrs["envbake:levels"] = len(levels)
+    spec = _spec(n, 6 * n, levels[0].shape[3], pixel_type, attrs)
+    spec.tile_width = spec.tile_height = min(64, n)
+    spec.attribute("textureformat", CUBE_TEXTUREFORMAT)
+    spec.attribute("compression", "zip")
     with atomic_target(path) as tmp:
         out = oiio.ImageOutput.create(tmp)
-        if out is None or not out.open(tmp, specs):
+        if out is None or not out.open(tmp, spec):
             raise OutputError(f"{path}: cannot write: {oiio.geterror().strip()}")
-        for i, (spec, chain) in enumerate(zip(specs, chains)):
-            if i and not out.open(tmp, spec, "appendsubimage"):
-                raise OutputError(f"{path}: cannot write part {i}: {out.geterror().strip()}")
-            for m, strip in enumerate(chain):
-                if m:
-                    s = oiio.ImageSpec(spec)
-                    s.width, s.height = strip.shape[1], strip.shape[0]
-                    s.full_width, s.full_height = s.width, s.height
-                    if not out.open(tmp, s, "appendmiplevel"):
-                        raise OutputError(f"{path}: cannot write MIP level {m}: {out.geterror()}")
-                if not out.write_image(np.ascontiguousarray(strip, np.float32)):
-                    raise OutputError(f"{path}: write failed: {out.geterror().strip()}")
+        for m, strip in enumerate(chain):
+            if m:
+                s = oiio.ImageSpec(spec)
+                s.width, s.height = strip.shape[1], strip.shape[0]
+                s.full_width, s.full_height = s.width, s.height
+                if not out.open(tmp, s, "appendmiplevel"):
+                    raise OutputError(f"{path}: cannot write MIP level {m}: {out.geterror()}")
+            if not out.write_image(np.ascontiguousarray(strip, np.float32)):
+                raise OutputError(f"{path}: write failed: {out.geterror().strip()}")
         out.close()

@@ -25,37 +25,54 @@ from numba import njit, prange
 from .brdf import d_charlie, fresnel_schlick_weight, v_neubelt, v_smith_ggx_correlated
 from .config import LUT_SAMPLES, NJIT, NJIT_PARALLEL
 from .errors import UsageError
-from .sampling import (fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx,
-                       visible_normal_from_disc)
+from .sampling import fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx
 
 
 def half_disc_points(samples):
-    """Points of the half disc p1 >= 0 from a Fibonacci lattice (deterministic): v lies in the
-    xz plane, so the integrand is even in y and the half disc of visible normals with y >= 0
-    stands for the whole at twice the density. (Measured against tests/naive.py on 32 x 32
-    at 2048 samples, max error: this 4.0e-4, Hammersley on the whole disc 5.3e-4.)"""
-    pts = np.empty((samples, 2))
+    """Points (p1, p2, sqrt(1 - p1^2)) of the half disc p1 >= 0 from a Fibonacci lattice
+    (deterministic): v lies in the xz plane, so the integrand is even in y and the half disc
+    of visible normals with y >= 0 stands for the whole at twice the density. (Measured
+    against tests/naive.py on 32 x 32 at 2048 samples, max error: this 4.0e-4, Hammersley on
+    the whole disc 5.3e-4.)"""
+    pts = np.empty((samples, 3))
     for i in range(samples):
         u1, u2 = fibonacci_lattice(i, samples)
         r = math.sqrt(u1)
         phi = math.pi * (u2 - 0.5)
-        pts[i] = r * math.cos(phi), r * math.sin(phi)
+        pts[i, 0] = r * math.cos(phi)
+        pts[i, 1] = r * math.sin(phi)
+        pts[i, 2] = math.sqrt(max(0.0, 1.0 - pts[i, 0] ** 2))
     return pts
 
 
 @njit(**NJIT)
 def dfg(NoV, alpha, disc):
-    """(scale, bias) of the split sum at one (NoV, alpha), over the disc points."""
+    """(scale, bias) of the split sum at one (NoV, alpha), over the disc points: Heitz 2018's
+    visible-normal warp (sampling.visible_normal_from_disc) with v = (sin, 0, NoV), its
+    per-texel frame hoisted out of the loop."""
     vx = math.sqrt(1.0 - NoV * NoV)
     vz = NoV
+    # view direction in the hemisphere configuration, and its frame (T1 = +y as v.y = 0)
+    inv = 1.0 / math.sqrt(alpha * alpha * vx * vx + vz * vz)
+    hx, hz = alpha * vx * inv, vz * inv
+    t2x, t2z = -hz, hx                     # T2 = Vh x T1
+    s = 0.5 * (1.0 + hz)
+    inv_g1 = 1.0 / smith_g1_ggx(NoV, alpha)
     a = 0.0
     b = 0.0
     samples = disc.shape[0]
-    inv_g1 = 1.0 / smith_g1_ggx(NoV, alpha)
     for i in range(samples):
-        hx, hy, hz = visible_normal_from_disc(vx, 0.0, vz, disc[i, 0], disc[i, 1], alpha)
-        VoH = vx * hx + vz * hz
-        NoL = 2.0 * VoH * hz - vz            # l = 2 (v.h) h - v
+        p1 = disc[i, 0]
+        p2 = (1.0 - s) * disc[i, 2] + s * disc[i, 1]
+        p3 = math.sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2))
+        nx = p2 * t2x + p3 * hx
+        ny = p1
+        nz = p2 * t2z + p3 * hz
+        ex, ey, ez = alpha * nx, alpha * ny, max(0.0, nz)
+        inv = 1.0 / math.sqrt(ex * ex + ey * ey + ez * ez)
+        hx_, hz_ = ex * inv, ez * inv
+        VoH = vx * hx_ + vz * hz_
+        NoL = 2.0 * VoH * hz_ - vz            # l = 2 (v.h) h - v
         if NoL > 0.0 and VoH > 0.0:
             g_vis = v_smith_ggx_correlated(NoV, NoL, alpha) * 4.0 * NoV * NoL * inv_g1
             fc = fresnel_schlick_weight(VoH)

@@ -1,0 +1,71 @@
+"""envbake bake: everything, and manifest.json."""
+import click
+
+from .cmd_prefilter import prefilter_options
+from .cmd_sh import bands_option, strength_option, window_option
+from .options import dds_header_option, environment_options, size_option
+from .progress import level_progress
+
+
+@click.command("bake")
+@click.argument("inputs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Output directory (made if missing).")
+@click.option("--format", "container", type=click.Choice(["dds", "exr"]), default="dds",
+              show_default=True, help="Container of the cube maps and the LUT.")
+@prefilter_options
+@click.option("--cube-format", type=click.Choice(["rgba16f", "rgba32f", "r11g11b10f", "rgb9e5"]),
+              default="rgba16f", show_default=True,
+              help="Pixel format of the cube maps (EXR: rgba16f = half, rgba32f = float).")
+@size_option(32, "Face size of the irradiance map.", name="--irradiance-size")
+@click.option("--irradiance-method", type=click.Choice(["sh", "exact"]), default="sh",
+              show_default=True, help="Irradiance from SH, or by direct cosine convolution.")
+@bands_option
+@window_option
+@strength_option
+@click.option("--lut-size", type=click.IntRange(1, 4096), default=128, show_default=True)
+@click.option("--lut-samples", type=click.IntRange(1, 1 << 20), default=None)
+@click.option("--lut-format", type=click.Choice(["rg16f", "rg32f"]), default="rg16f",
+              show_default=True, help="DDS pixel format of the LUT.")
+@click.option("--multiscatter", is_flag=True, help="LUT for multiple-scattering compensation.")
+@click.option("--cloth", is_flag=True, help="Add the Charlie sheen term to the LUT.")
+@dds_header_option
+@environment_options
+def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, cube_format,
+            irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
+            lut_format, multiscatter, cloth, dds_header, sanitize, input_space, output_space):
+    """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
+
+    Several inputs make cube-map arrays in the order given.
+
+    \b
+      $ envbake bake data_synthetic/sky_sun.hdr -o out/sky
+      $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
+    """
+    import envbake
+    from envbake.specular import default_levels
+    n_levels = default_levels(size) if levels is None else levels
+    bars = {}
+
+    def progress(path, level, done, total):
+        if path not in bars:
+            for bar in bars.values():
+                if bar:
+                    bar.close()
+            bars[path] = level_progress(n_levels, f"bake {path}")
+        if bars[path]:
+            bars[path](level, done, total)
+
+    try:
+        envbake.bake(list(inputs), out_dir, format=container, size=size, levels=levels,
+                     samples=samples, source_size=source_size, clamp=clamp,
+                     irradiance_size=irradiance_size, irradiance_method=irradiance_method,
+                     bands=bands, window=window, strength=strength, lut_size=lut_size,
+                     lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth,
+                     cube_format=cube_format, lut_format=lut_format, dds_header=dds_header,
+                     sanitize=sanitize, input_space=input_space, output_space=output_space,
+                     progress=progress)
+    finally:
+        for bar in bars.values():
+            if bar:
+                bar.close()

@@ -1,0 +1,167 @@
+"""`bake`: every output for one or more environments, and manifest.json describing them.
+
+Several inputs make cube-map arrays (DDS arraySize = cubes, or one OpenEXR part per cube) in
+the order given; the manifest lists that order. No file holds a timestamp or a timing, so a
+bake is byte-identical run to run and for any thread count. Each file is written through a
+temporary file and a rename; the manifest is written last, so its presence (and its time, for
+make) means the bake is complete.
+"""
+import hashlib
+import json
+import os
+
+import numpy as np
+
+from . import harmonics, spaces
+from ._version import __version__
+from .atomic import write_bytes
+from .config import IRRADIANCE_SIZE, LUT_SAMPLES, LUT_SIZE, SH_BANDS, SPECULAR_SIZE
+from .errors import UsageError
+
+CONVENTIONS = {
+    "world": "right-handed, +Y up; directions are unit vectors (x, y, z)",
+    "cube_faces": "+X, -X, +Y, -Y, +Z, -Z (index 0..5); face texel (col i, row j) of an n x n face "
+                  "has sc = 2(i+.5)/n - 1, tc = 2(j+.5)/n - 1 and looks along +X: (1, -tc, -sc), "
+                  "-X: (-1, -tc, sc), +Y: (sc, 1, tc), -Y: (sc, -1, -tc), +Z: (sc, -tc, 1), "
+                  "-Z: (-sc, -tc, -1); row 0 stored first (OpenGL / Direct3D cube maps as uploaded)",
+    "latlong": "u = (1 + atan2(x, -z)/pi)/2, v = acos(y)/pi, row 0 at the top (cmft)",
+    "sh_basis": harmonics.BASIS_SENTENCE,
+    "irradiance": "every irradiance map and the 'irradiance' SH rows store E/pi, the outgoing "
+                  "radiance of a white Lambertian surface",
+    "specular": "level i of L holds perceptual roughness i/(L-1), alpha = roughness^2; n = v = r; "
+                "GGX D(h) (r.l) weighted mean of the radiance",
+    "brdf_lut": "column c: NoV = (c+.5)/N; row r (row 0 first in the file): roughness (r+.5)/N, "
+                "alpha = roughness^2; GGX, height-correlated Smith, Schlick Fresnel",
+}
+
+
+def file_sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _source_record(path, env):
+    paths = ([path.replace("{face}", s) for s in ("px", "nx", "py", "ny", "pz", "nz")]
+             if "{face}" in path else [path])
+    return {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
+            [file_sha256(p) for p in paths],
+            "layout": env.layout, "kind": env.kind,
+            "size": [env.pixels.shape[1], env.pixels.shape[0]] if env.kind == "latlong"
+            else [env.pixels.shape[1]] * 2}
+
+
+def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples=None,
+         source_size=None, clamp=None, irradiance_size=IRRADIANCE_SIZE, irradiance_method="sh",
+         bands=SH_BANDS, window="auto", strength=None, lut_size=LUT_SIZE, lut_samples=None,
+         multiscatter=False, cloth=False, cube_format="rgba16f", lut_format="rg16f",
+         dds_header="dx10", sanitize=False, input_space=None, output_space=None, progress=None):
+    """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
+    manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
+    from .api import brdf_lut, irradiance, prefilter, sh
+    from .files import load_environment, write_cube, write_lut
+    from .specular import default_levels, default_source_size, roughness_of_levels
+    if format not in ("dds", "exr"):
+        raise UsageError(f"--format {format!r}: bake writes dds or exr")
+    if not inputs:
+        raise UsageError("bake needs at least one input")
+    levels = default_levels(size) if levels is None else levels
+    ext = f".{format}"
+    os.makedirs(out_dir, exist_ok=True)
+    sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
+    for path in inputs:
+        path = os.fspath(path)
+        env = load_environment(path, sanitize=sanitize, input_space=input_space,
+                               working_space=output_space)
+        sources.append(_source_record(path, env))
+        source_sizes.append(source_size or default_source_size(env))
+        c = sh(env, bands=bands, window=window, strength=strength)
+        coefficients.append(c)
+        if irradiance_method == "sh":
+            irradiance_cubes.append([irradiance(size=irradiance_size, coefficients=c)])
+        else:
+            irradiance_cubes.append([irradiance(env, size=irradiance_size, method=irradiance_method)])
+        callback = (lambda level, done, total, p=path: progress(p, level, done, total)) if progress else None
+        specular_cubes.append(prefilter(env, size=size, levels=levels, samples=samples,
+                                        source_size=source_size, clamp=clamp, progress=callback))
+        del env
+    lut = brdf_lut(size=lut_size, samples=lut_samples, multiscatter=multiscatter, cloth=cloth)
+
+    colour_space = spaces.canonical_name(output_space)
+    sh_docs = [c.to_dict() for c in coefficients]
+    sh_text = (coefficients[0].to_json() if len(coefficients) == 1 else
+               "[\n" + ",\n".join(c.to_json().rstrip() for c in coefficients) + "\n]\n")
+    write_bytes(os.path.join(out_dir, "sh.json"), sh_text.encode())
+
+    roughness = roughness_of_levels(levels)
+    common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
+    parts = [{"envbake:source": p} for p in inputs]
+    write_cube(os.path.join(out_dir, "irradiance" + ext), irradiance_cubes, cube_format, dds_header,
+               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts)
+    write_cube(os.path.join(out_dir, "specular" + ext), specular_cubes, cube_format, dds_header,
+               dict(common, **{"envbake:kind": "GGX prefiltered specular",
+                               "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts)
+    lut_name = "brdf_lut" + ext
+    write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
+
+    from .files import exr_pixel_type
+    pixel_format = cube_format if format == "dds" else exr_pixel_type(cube_format)
+    lut_pixel = ((lut_format if lut.shape[2] == 2 else lut_format.replace("rg", "rgba"))
+                 if format == "dds" else "float")
+    manifest = {
+        "envbake": __version__,
+        "conventions": CONVENTIONS,
+        "colour_space": colour_space + (" (linear)" if colour_space == spaces.DEFAULT else ""),
+        "sources": sources,
+        "array_order": [s["path"] for s in sources],
+        "outputs": [
+            {"file": "sh.json", "kind": "sh", "container": "json", "bands": bands,
+             "window": [d["window"] for d in sh_docs] if len(sh_docs) > 1 else sh_docs[0]["window"],
+             "coefficients": [{"radiance": d["radiance"], "irradiance": d["irradiance"]}
+                              for d in sh_docs]},
+            {"file": "irradiance" + ext, "files": _files("irradiance" + ext, len(inputs), format),
+             "kind": "irradiance", "container": format,
+             "pixel_format": pixel_format, "face_size": irradiance_size, "cubes": len(inputs),
+             "levels": [{"level": 0, "face_size": irradiance_size}],
+             "method": irradiance_method, "stores": "E/pi",
+             "window": sh_docs[0]["window"] if irradiance_method == "sh" else None,
+             "colour_space": colour_space},
+            {"file": "specular" + ext, "files": _files("specular" + ext, len(inputs), format),
+             "kind": "specular", "container": format,
+             "pixel_format": pixel_format, "face_size": size, "cubes": len(inputs),
+             "levels": [{"level": i, "face_size": max(1, size >> i), "roughness": r, "alpha": r * r}
+                        for i, r in enumerate(roughness)],
+             "samples": samples if samples is not None else _default_samples(),
+             "source_size": source_sizes if len(source_sizes) > 1 else source_sizes[0],
+             "clamp": clamp, "colour_space": colour_space},
+            {"file": lut_name, "kind": "brdf_lut", "container": format, "pixel_format": lut_pixel,
+             "size": lut_size, "samples": lut_samples if lut_samples is not None else LUT_SAMPLES,
+             "channels": ("R = bias, G = scale + bias" if multiscatter else "R = scale, G = bias")
+             + (", B = Charlie sheen DFG" if cloth else ""),
+             "multiscatter": bool(multiscatter), "cloth": bool(cloth)},
+        ],
+    }
+    write_bytes(os.path.join(out_dir, "manifest.json"),
+                (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
+    return manifest
+
+
+def _files(name, cubes, container):
+    """The files holding an array: one DDS, or one OpenEXR file per cube."""
+    if container == "exr":
+        from .files import exr_array_paths
+        return exr_array_paths(name, cubes)
+    return [name]
+
+
+def _default_samples():
+    from .specular import DEFAULT_SAMPLES
+    return DEFAULT_SAMPLES
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
