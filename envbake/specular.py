@@ -211,13 +211,28 @@ def tangent_frame(x, y, z):
     return (1.0 + sign * x * x * a, sign * b, -sign * x), (b, sign + y * y * a, -y)
 
 
+@njit(**NJIT)
+def _points_term(rx, ry, rz, p_dirs, p_energy, alpha):
+    """The hot points' part at r: sum_j E_j D(h_j) (r.w_j)+, E_j already divided by C(alpha)."""
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    for p in range(p_dirs.shape[0]):
+        c = rx * p_dirs[p, 0] + ry * p_dirs[p, 1] + rz * p_dirs[p, 2]
+        if c > 0.0:
+            w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+            a0 += p_energy[p, 0] * w
+            a1 += p_energy[p, 1] * w
+            a2 += p_energy[p, 2] * w
+    return a0, a1, a2
+
+
 @njit(**NJIT_PARALLEL)
 def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
                      p_dirs, p_energy, alpha):
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     nsamples = s_dirs.shape[0]
-    npoints = p_dirs.shape[0]
     wsum = 0.0
     for k in range(nsamples):
         wsum += s_nol[k]
@@ -239,20 +254,10 @@ def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
                 a0 += cr * s_nol[k]
                 a1 += cg * s_nol[k]
                 a2 += cb * s_nol[k]
-            a0 /= wsum
-            a1 /= wsum
-            a2 /= wsum
-            # hot points: energy E_j (already divided by C(alpha)) times D(h) (r.w)+
-            for p in range(npoints):
-                c = rx * p_dirs[p, 0] + ry * p_dirs[p, 1] + rz * p_dirs[p, 2]
-                if c > 0.0:
-                    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
-                    a0 += p_energy[p, 0] * w
-                    a1 += p_energy[p, 1] * w
-                    a2 += p_energy[p, 2] * w
-            out[fj // n, j, i, 0] = a0
-            out[fj // n, j, i, 1] = a1
-            out[fj // n, j, i, 2] = a2
+            h0, h1, h2 = _points_term(rx, ry, rz, p_dirs, p_energy, alpha)
+            out[fj // n, j, i, 0] = a0 / wsum + h0
+            out[fj // n, j, i, 1] = a1 / wsum + h1
+            out[fj // n, j, i, 2] = a2 / wsum + h2
     return out
 
 
@@ -280,19 +285,10 @@ def _direct_faces(n, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha
                     a1 += src_energy[s, 1] * w
                     a2 += src_energy[s, 2] * w
                     wsum += src_energy[s, 3] * w
-            a0 /= wsum
-            a1 /= wsum
-            a2 /= wsum
-            for p in range(p_dirs.shape[0]):
-                c = rx * p_dirs[p, 0] + ry * p_dirs[p, 1] + rz * p_dirs[p, 2]
-                if c > 0.0:
-                    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
-                    a0 += p_energy[p, 0] * w
-                    a1 += p_energy[p, 1] * w
-                    a2 += p_energy[p, 2] * w
-            out[fj // n, j, i, 0] = a0
-            out[fj // n, j, i, 1] = a1
-            out[fj // n, j, i, 2] = a2
+            h0, h1, h2 = _points_term(rx, ry, rz, p_dirs, p_energy, alpha)
+            out[fj // n, j, i, 0] = a0 / wsum + h0
+            out[fj // n, j, i, 1] = a1 / wsum + h1
+            out[fj // n, j, i, 2] = a2 / wsum + h2
     return out
 
 
