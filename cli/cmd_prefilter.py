@@ -11,7 +11,7 @@ def prefilter_options(f):
         click.option("--levels", type=click.IntRange(1, 15), default=None,
                      help="Roughness levels (default: down to an 8x8 face; 6 at 256)."),
         click.option("--samples", type=click.IntRange(1, 1 << 20), default=None,
-                     help="GGX samples per texel for the sampled levels (default 256)."),
+                     help="GGX samples per texel for the sampled (narrow-lobe) levels (default 128)."),
         size_option(None, "Face size of the source pyramid (default: from the input, at most 512).",
                     name="--source-size"),
         click.option("--clamp", type=click.FloatRange(min=0, min_open=True), default=None,

@@ -4,6 +4,10 @@
 # second run only loads it; fastmath stays off so results do not depend on reassociation.
 NJIT = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 NJIT_PARALLEL = dict(NJIT, parallel=True)
+# For inner loops over samples whose data are finite by construction: fastmath lets LLVM
+# vectorise the accumulation. Each texel is still computed by one and the same piece of code
+# whatever the thread count, so outputs stay byte-identical for any --threads.
+NJIT_FAST = dict(NJIT, fastmath=True)
 
 # Defaults of the commands (SPEC.md).
 SPECULAR_SIZE = 256

@@ -22,8 +22,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .brdf import d_charlie, fresnel_schlick_weight, v_neubelt, v_smith_ggx_correlated
-from .config import LUT_SAMPLES, NJIT, NJIT_PARALLEL
+from .brdf import d_charlie, fresnel_schlick_weight, v_neubelt
+from .config import LUT_SAMPLES, NJIT, NJIT_FAST, NJIT_PARALLEL
 from .errors import UsageError
 from .sampling import fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx
 
@@ -45,7 +45,7 @@ def half_disc_points(samples):
     return pts
 
 
-@njit(**NJIT)
+@njit(**NJIT_FAST)
 def dfg(NoV, alpha, disc):
     """(scale, bias) of the split sum at one (NoV, alpha), over the disc points: Heitz 2018's
     visible-normal warp (sampling.visible_normal_from_disc) with v = (sin, 0, NoV), its
@@ -58,6 +58,8 @@ def dfg(NoV, alpha, disc):
     t2x, t2z = -hz, hx                     # T2 = Vh x T1
     s = 0.5 * (1.0 + hz)
     inv_g1 = 1.0 / smith_g1_ggx(NoV, alpha)
+    a2 = alpha * alpha
+    lambda_v = math.sqrt(NoV * NoV * (1.0 - a2) + a2)
     a = 0.0
     b = 0.0
     samples = disc.shape[0]
@@ -74,7 +76,9 @@ def dfg(NoV, alpha, disc):
         VoH = vx * hx_ + vz * hz_
         NoL = 2.0 * VoH * hz_ - vz            # l = 2 (v.h) h - v
         if NoL > 0.0 and VoH > 0.0:
-            g_vis = v_smith_ggx_correlated(NoV, NoL, alpha) * 4.0 * NoV * NoL * inv_g1
+            # v_smith_ggx_correlated(NoV, NoL, alpha) with its NoV term hoisted
+            vis = 0.5 / (NoL * lambda_v + NoV * math.sqrt(NoL * NoL * (1.0 - a2) + a2))
+            g_vis = vis * 4.0 * NoV * NoL * inv_g1
             fc = fresnel_schlick_weight(VoH)
             a += (1.0 - fc) * g_vis
             b += fc * g_vis

@@ -50,7 +50,7 @@ from .sampling import hammersley, sample_ggx_half_vector
 HOT_RATIO = 64.0        # texels brighter than this times the mean luminance are points
 MAX_HOT = 1 << 14       # at most this many hot texels (the threshold rises past it)
 SPLAT_SUBPOINTS = 4     # each hot texel is 4 x 4 points
-DEFAULT_SAMPLES = 256   # per texel and level
+DEFAULT_SAMPLES = 128   # per texel of a sampled level (256 halves the error, at 1.5x the time)
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
 MAX_SOURCE_SIZE = 512
@@ -305,6 +305,27 @@ def direct_source_size(alpha):
 
 # --------------------------------------------------------------------------- orchestration
 
+def level_method(n, alpha, source_size):
+    """(direct, m): whether a level of face n sums the m-face mip of the source directly
+    (wide lobes, where that is cheap: 6 n^2 x 6 m^2 / 2 pairs within DIRECT_BUDGET) or
+    importance-samples the source pyramid (narrow lobes)."""
+    m = min(direct_source_size(alpha), source_size)
+    return 6 * n * n * 3 * m * m <= DIRECT_BUDGET, m
+
+
+def plan(size, levels, samples, source_size):
+    """Per level after 0: (roughness, face, method, work) with work = samples per texel for
+    'sampled' levels (those with n.l > 0) or source texels per texel for 'direct' ones."""
+    rows = []
+    for level, roughness in enumerate(roughness_of_levels(levels)[1:], start=1):
+        alpha = roughness * roughness
+        n = max(1, size >> level)
+        direct, m = level_method(n, alpha, source_size)
+        work = 6 * m * m if direct else sample_set(alpha, samples, source_size, 16.0)[0].shape[0]
+        rows.append((roughness, n, "direct" if direct else "sampled", work))
+    return rows
+
+
 def check_options(size, levels):
     if size < 1 or size & (size - 1) or size > 16384:
         raise UsageError(f"--size {size} is not a power of two from 1 to 16384")
@@ -359,8 +380,7 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
         n = max(1, size >> level)
         p_dirs, p_energy = cluster_points(hot_dirs, hot_energy, weights, alpha / 8.0)
         p_energy = p_energy / normalisation(alpha)
-        m = min(direct_source_size(alpha), source_size)
-        direct = 6 * n * n * 3 * m * m <= DIRECT_BUDGET
+        direct, m = level_method(n, alpha, source_size)
         if direct:
             mip = pyramid[int(math.log2(source_size // m))]
             src_dirs = cube_directions(m).reshape(-1, 3)

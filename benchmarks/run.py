@@ -1,0 +1,291 @@
+"""Measure envbake: `python benchmarks/run.py [--quick]` (from the repository root, with envbake
+installed). Prints a markdown report and writes it to benchmarks/results.md.
+
+For each command it runs the installed `envbake` as a whole process (median of 3 runs, warm
+numba cache) and records wall time, CPU time and peak RSS; then, inside one process, the split
+into import, numba cache load / compile, read, compute and write; throughput; the cold start
+with an empty numba cache; and the prefilter's accuracy per level against the brute-force
+definition in tests/naive.py.
+"""
+import argparse
+import json
+import math
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+INPUTS = os.path.join(HERE, "inputs")
+sys.path.insert(0, os.path.join(REPO, "data_synthetic"))
+sys.path.insert(0, os.path.join(REPO, "tests"))
+
+
+def envbake_exe():
+    exe = os.path.join(os.path.dirname(sys.executable), "envbake")
+    return exe if os.path.exists(exe) else shutil.which("envbake")
+
+
+def make_inputs():
+    from generate import city_latlong, sky_sun_latlong
+    from envbake.images import write_image
+    os.makedirs(INPUTS, exist_ok=True)
+    made = {}
+    for name, fn, width in [("sky1024", sky_sun_latlong, 1024), ("sky4096", sky_sun_latlong, 4096),
+                            ("city1024", city_latlong, 1024)]:
+        path = os.path.join(INPUTS, f"{name}.exr")
+        if not os.path.exists(path):
+            write_image(path, fn(width), "float")
+        made[name] = path
+    return made
+
+
+def _peak_rss_mib(pid, done):
+    """Poll the child's VmHWM (its own high-water mark, unlike wait4's ru_maxrss, which also
+    counts the parent's pages shared before exec)."""
+    peak = 0
+    while not done.is_set():
+        try:
+            with open(f"/proc/{pid}/status") as f:
+                for line in f:
+                    if line.startswith("VmHWM:"):
+                        peak = max(peak, int(line.split()[1]))
+        except (OSError, ValueError):
+            pass
+        done.wait(0.005)
+    return peak / 1024.0
+
+
+def run_process(args, env=None):
+    """(wall s, cpu s, peak rss MiB) of one whole envbake process."""
+    import threading
+    start = time.perf_counter()
+    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    done = threading.Event()
+    result = {}
+    watcher = threading.Thread(target=lambda: result.setdefault("rss", _peak_rss_mib(p.pid, done)))
+    watcher.start()
+    err = p.stderr.read().decode()
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - start
+    done.set()
+    watcher.join()
+    p.stderr.close()
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed: {err}")
+    return wall, usage.ru_utime + usage.ru_stime, result["rss"]
+
+
+def whole_process(args, repeats, env=None):
+    runs = [run_process(args, env) for _ in range(repeats)]
+    return (statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs),
+            max(r[2] for r in runs))
+
+
+PHASES = r'''
+import json, sys, time
+t0 = time.perf_counter()
+import numpy, numba, OpenImageIO, envbake, envbake.cli.main
+from envbake import files, harmonics, lut, specular, baking
+t_import = time.perf_counter() - t0
+from numba.core import event
+job, path, out = sys.argv[1], sys.argv[2], sys.argv[3]
+
+def compute(env):
+    if job == "sh":
+        return envbake.sh(env)
+    if job == "irradiance":
+        return envbake.irradiance(env, size=32)
+    if job.startswith("prefilter"):
+        return envbake.prefilter(env, size=int(job.split(":")[1]))
+    return envbake.brdf_lut(size=128)
+
+def write(result):
+    if job == "sh":
+        open(out, "w").write(result.to_json())
+    elif job == "lut":
+        files.write_lut(out, result)
+    else:
+        files.write_cube(out, [[result]] if job == "irradiance" else [result])
+
+with event.install_recorder("numba:compile") as rec:
+    t = time.perf_counter(); env = files.load_environment(path) if path != "-" else None
+    t_read = time.perf_counter() - t
+    t = time.perf_counter(); result = compute(env); first = time.perf_counter() - t
+t = time.perf_counter(); result = compute(env); warm = time.perf_counter() - t
+t = time.perf_counter(); write(result); t_write = time.perf_counter() - t
+depth, began, compiled = 0, 0.0, 0.0      # outermost compile events only
+for ts, ev in rec.buffer:
+    if ev.is_start:
+        began = ts if depth == 0 else began
+        depth += 1
+    else:
+        depth -= 1
+        compiled += (ts - began) if depth == 0 else 0.0
+print(json.dumps({"import": t_import, "read": t_read, "first": first, "compute": warm,
+                  "write": t_write, "compile": compiled}))
+'''
+
+
+def phases(job, path, out, env=None):
+    r = subprocess.run([sys.executable, "-c", PHASES, job, path, out], capture_output=True,
+                       text=True, env=env)
+    if r.returncode:
+        raise RuntimeError(r.stderr)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def prefilter_accuracy(path, size=256, per_level=300, seed=0):
+    import numpy as np
+    import naive
+    import envbake
+    from envbake.geometry import cube_directions
+    from envbake.specular import roughness_of_levels
+    env = envbake.load_environment(path)
+    chain = envbake.prefilter(env, size=size)
+    w = env.luminance_weights()
+    rng = np.random.default_rng(seed)
+    rows = []
+    for level, r in zip(range(1, len(chain)), roughness_of_levels(len(chain))[1:]):
+        dirs = cube_directions(chain[level].shape[1]).reshape(-1, 3)
+        idx = rng.choice(dirs.shape[0], min(per_level, dirs.shape[0]), replace=False)
+        ref = naive.prefilter_brute_force(env.kind, env.pixels, dirs[idx], r * r, chunk=32)
+        got = chain[level].reshape(-1, 3)[idx]
+        rel = np.abs(got @ w - ref @ w) / np.maximum(ref @ w, 1e-30)
+        rows.append((level, r, float(rel.mean()), float(np.percentile(rel, 99))))
+    return rows
+
+
+def machine():
+    model = "unknown"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+    import numpy
+    import OpenImageIO
+    import envbake
+    return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
+            "numpy": numpy.__version__, "numba": numba.__version__,
+            "openimageio": OpenImageIO.__version__, "envbake": envbake.__version__}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="1 run each, no 4096 input, no accuracy")
+    args = ap.parse_args()
+    repeats = 1 if args.quick else 3
+    exe = envbake_exe()
+    inputs = make_inputs()
+    tmp = tempfile.mkdtemp(prefix="envbake-bench-")
+    sky, sky4k, city = inputs["sky1024"], inputs["sky4096"], inputs["city1024"]
+    lines = []
+
+    def out(s=""):
+        print(s, flush=True)
+        lines.append(s)
+
+    m = machine()
+    out("# envbake benchmarks")
+    out()
+    out(f"Machine: {m['cpu']}, {m['cores']} cores. Python {m['python']}, numpy {m['numpy']}, "
+        f"numba {m['numba']}, OpenImageIO {m['openimageio']}, envbake {m['envbake']}.")
+    out(f"Whole process: median of {repeats} run(s), warm numba cache. Inputs: synthetic skies "
+        "with a sun 30,000x the mean sky (sky1024 = 1024x512, sky4096 = 4096x2048) and a sunless "
+        "city (city1024), made by data_synthetic/generate.py.")
+    out()
+    # warm every kernel once
+    subprocess.run([exe, "bake", sky, "-o", os.path.join(tmp, "warm")], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    commands = [
+        ("envbake --help", [exe, "--help"], None),
+        ("sh 1024x512", [exe, "sh", sky, "-o", os.path.join(tmp, "sh.json")], ("sh", sky)),
+        ("irradiance 1024x512", [exe, "irradiance", sky, "-o", os.path.join(tmp, "irr.dds")],
+         ("irradiance", sky)),
+        ("prefilter 256/6 1024x512", [exe, "prefilter", sky, "-o", os.path.join(tmp, "s.dds")],
+         ("prefilter:256", sky)),
+        ("prefilter 512/7 1024x512", [exe, "prefilter", sky, "-o", os.path.join(tmp, "s512.dds"),
+                                      "--size", "512"], ("prefilter:512", sky)),
+        ("lut 128", [exe, "lut", "-o", os.path.join(tmp, "lut.dds")], ("lut", "-")),
+        ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
+    ]
+    if not args.quick:
+        commands.insert(2, ("sh 4096x2048", [exe, "sh", sky4k, "-o", os.path.join(tmp, "sh4.json")],
+                            ("sh", sky4k)))
+        commands.insert(-1, ("prefilter 256/6 4096x2048",
+                             [exe, "prefilter", sky4k, "-o", os.path.join(tmp, "s4.dds")],
+                             ("prefilter:256", sky4k)))
+    out("| command | wall s | CPU s | peak RSS MiB | import s | numba cache load s | numba compile s | read s | compute s | write s |")
+    out("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    throughput = {}
+    for label, argv, job in commands:
+        wall, cpu, rss = whole_process(argv, repeats)
+        if job:
+            target = argv[argv.index("-o") + 1]
+            ph = phases(job[0], job[1], os.path.join(tmp, "phase" + os.path.splitext(target)[1]))
+            load = max(0.0, ph["first"] - ph["compute"] - ph["compile"])
+            out(f"| {label} | {wall:.2f} | {cpu:.2f} | {rss:.0f} | {ph['import']:.2f} | {load:.2f} | "
+                f"{ph['compile']:.2f} | {ph['read']:.2f} | {ph['compute']:.2f} | {ph['write']:.2f} |")
+            throughput[label] = ph["compute"]
+        else:
+            out(f"| {label} | {wall:.2f} | {cpu:.2f} | {rss:.0f} | | | | | | |")
+    base = whole_process([sys.executable, "-c", "pass"], repeats)[0]
+    out()
+    out(f"Interpreter start alone (`python -c pass`): {base:.2f} s.")
+    # cold start: an empty numba cache
+    cold_dir = tempfile.mkdtemp(prefix="envbake-numba-cache-")
+    env = dict(os.environ, NUMBA_CACHE_DIR=cold_dir)
+    cold = run_process([exe, "bake", sky, "-o", os.path.join(tmp, "cold")], env)[0]
+    again = run_process([exe, "bake", sky, "-o", os.path.join(tmp, "cold")], env)[0]
+    shutil.rmtree(cold_dir, ignore_errors=True)
+    out(f"Cold start, `bake` 1024x512 with an empty NUMBA_CACHE_DIR: {cold:.1f} s (compiles every "
+        f"kernel); the next run with that cache: {again:.2f} s.")
+    out()
+    out("Throughput (compute phase only, warm):")
+    out()
+    from envbake.specular import DEFAULT_SAMPLES, plan
+    for label in [k for k in throughput if k.startswith("sh")]:
+        texels = 1024 * 512 if "1024" in label else 4096 * 2048
+        out(f"- {label}: {texels / throughput[label] / 1e6:.1f} M texels/s (9 coefficients)")
+    for label, size in (("prefilter 256/6 1024x512", 256), ("prefilter 512/7 1024x512", 512)):
+        if label not in throughput:
+            continue
+        rows = plan(size, int(math.log2(size / 8)) + 1, DEFAULT_SAMPLES, 256)
+        sampled = sum(6 * n * n * work for _, n, method, work in rows if method == "sampled")
+        pairs = sum(6 * n * n * work for _, n, method, work in rows if method == "direct")
+        cores = os.cpu_count()
+        out(f"- {label}: {sampled / 1e6:.1f} M GGX samples + {pairs / 1e6:.1f} M direct texel "
+            f"pairs in {throughput[label]:.2f} s: {sampled / throughput[label] / cores / 1e6:.1f} M "
+            f"samples/s per core (levels: " + ", ".join(
+                f"r={r:.2f} {method}" for r, _, method, _ in rows) + ")")
+    if "lut 128" in throughput:
+        out(f"- lut 128: {128 * 128 * 2048 / throughput['lut 128'] / 1e6:.1f} M samples/s")
+    if not args.quick:
+        out()
+        out("Prefilter accuracy at default settings (256 face, 6 levels): mean and 99th "
+            "percentile of the relative luminance error against the brute-force sum of the "
+            "definition over every source texel (tests/naive.py), 300 random texels per level.")
+        out()
+        out("| input | " + " | ".join(f"level {i} (r={i / 5:.1f})" for i in range(1, 6)) + " |")
+        out("|---|" + "---:|" * 5)
+        for name, path in (("sky1024 (sun)", sky), ("city1024", city)):
+            rows = prefilter_accuracy(path)
+            out(f"| {name} | " + " | ".join(f"{mean * 100:.2f}% / {p99 * 100:.1f}%"
+                                           for _, _, mean, p99 in rows) + " |")
+    shutil.rmtree(tmp, ignore_errors=True)
+    with open(os.path.join(HERE, "results.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
