@@ -119,7 +119,23 @@ _register()
 
 
 def main():
-    cli(prog_name="envbake")
+    """Console-script entry point. Once the command is done (every output closed and renamed
+    into place), leave without interpreter teardown: unloading numba's LLVM and OpenMP
+    runtime takes ~0.2 s, a third of a small command's time."""
+    try:
+        cli.main(prog_name="envbake")
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):
+        print(code, file=sys.stderr)
+        code = 1
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 if __name__ == "__main__":
