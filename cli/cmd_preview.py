@@ -1,0 +1,31 @@
+"""envbake preview: spheres lit by a bake, as a PNG."""
+import os
+
+import click
+
+from .options import environment_options, load
+
+
+@click.command("preview")
+@click.argument("source", type=click.Path())
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Output PNG (8-bit sRGB).")
+@click.option("--exposure", type=float, default=0.0, show_default=True, help="Exposure in EV.")
+@click.option("--width", type=click.IntRange(96, 8192), default=1024, show_default=True,
+              help="Image width in pixels.")
+@environment_options
+def command(source, output, exposure, width, sanitize, input_space, output_space):
+    """Render spheres lit by a bake (a directory or its manifest.json), or by an environment
+    map baked in memory with the defaults.
+
+    \b
+      $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
+      $ envbake preview data_synthetic/sky_sun.hdr -o sky.png --exposure -1
+    """
+    from envbake.images import write_image
+    from envbake.preview import bake_in_memory, load_bake, preview_image
+    if os.path.isdir(source) or source.lower().endswith(".json"):
+        data = load_bake(source)
+    else:
+        data = bake_in_memory(load(source, sanitize, input_space, output_space))
+    write_image(output, preview_image(data, width, exposure), "uint8")

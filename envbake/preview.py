@@ -1,0 +1,262 @@
+"""`preview`: a CPU rendering of spheres lit by a bake, shaded as a real-time engine would.
+
+Rows: a white dielectric (F0 = 0.04, albedo 1) and gold (F0 = (1.00, 0.78, 0.34), no diffuse);
+columns: perceptual roughness 0 .. 1. Orthographic spheres seen from +Z (v = (0, 0, 1)):
+
+    +--------------------------------------------------------------------------+
+    |  colour = albedo * E/pi(n)  +  prefiltered(R, lod = roughness (L-1))     |
+    |                                * (F0 * LUT.scale + LUT.bias)             |
+    +--------------------------------------------------------------------------+
+
+with E/pi from the SH coefficients, the prefiltered cube sampled trilinearly between levels and
+the LUT bilinearly at (NoV, roughness), as a shader does. Behind the spheres, the environment
+(level 0) through a pinhole camera looking down -Z. Below them, a strip with every prefiltered
+level as a latlong, and a caption. Tone mapping: ACES filmic (Narkowicz 2015 fit), then sRGB.
+"""
+import json
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+from .config import NJIT, NJIT_PARALLEL
+from .errors import InputError
+from .harmonics import normalisation, sh_eval
+from .resample import pad_pyramid, sample_cube_trilinear, to_latlong
+
+GOLD_F0 = (1.0, 0.782, 0.344)
+DIELECTRIC_F0 = (0.04, 0.04, 0.04)
+TONEMAP = "ACES filmic (Narkowicz 2015)"
+FOV_DEGREES = 60.0
+
+
+@dataclass
+class BakeData:
+    """What the renderer needs: specular levels [(6, n, n, 3)], irradiance SH (E/pi) rows
+    (bands^2, 3), the LUT (N, N, >= 2) with R = scale, G = bias, and words for the caption."""
+    specular: list
+    irradiance_sh: np.ndarray
+    lut: np.ndarray
+    source: str
+    settings: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- inputs
+
+def _read_cube_levels(path):
+    if path.lower().endswith(".dds"):
+        from .dds import read_dds
+        d = read_dds(path)
+        return [np.ascontiguousarray(lv[:6, ..., :3]) for lv in d.levels]
+    from .images import read_image
+    img = read_image(path, all_levels=True)
+    count = int(img.attributes.get("envbake:levels", len(img.mips[0])))
+    return [np.ascontiguousarray(lv[..., :3].reshape(6, lv.shape[1], lv.shape[1], 3))
+            for lv in img.mips[0][:count]]
+
+
+def _read_lut(path):
+    if path.lower().endswith(".dds"):
+        from .dds import read_dds
+        return read_dds(path).levels[0][0]
+    from .images import read_image
+    return read_image(path).pixels
+
+
+def load_bake(path):
+    """BakeData from a bake directory or its manifest.json."""
+    path = os.fspath(path)
+    manifest_path = os.path.join(path, "manifest.json") if os.path.isdir(path) else path
+    folder = os.path.dirname(manifest_path)
+    try:
+        with open(manifest_path) as f:
+            manifest = json.load(f)
+        outputs = {o["kind"]: o for o in manifest["outputs"]}
+        spec_file = outputs["specular"].get("files", [outputs["specular"]["file"]])[0]
+        lut_out = outputs["brdf_lut"]
+    except FileNotFoundError:
+        raise InputError(f"{manifest_path}: no such file; give a bake directory, its "
+                         "manifest.json, or an environment map") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{manifest_path}: not an envbake manifest ({exc})") from None
+    if lut_out.get("multiscatter"):
+        raise InputError(f"{manifest_path}: the preview shades with the single-scattering LUT; "
+                         "bake without --multiscatter")
+    spec = outputs["specular"]
+    irr_sh = np.asarray(outputs["sh"]["coefficients"][0]["irradiance"], np.float64)
+    window = outputs["sh"]["window"]
+    window = window[0] if isinstance(window, list) else window
+    settings = (f"specular {spec['face_size']}^2 x {len(spec['levels'])} levels, "
+                f"{spec.get('samples')} samples; SH {outputs['sh']['bands']} bands, window "
+                f"{window.get('kind')}" + (f" {window['strength']:.3g}" if "strength" in window else "")
+                + f"; LUT {lut_out['size']}^2")
+    return BakeData(specular=_read_cube_levels(os.path.join(folder, spec_file)),
+                    irradiance_sh=irr_sh, lut=_read_lut(os.path.join(folder, lut_out["file"])),
+                    source=manifest["sources"][0]["path"], settings=settings)
+
+
+def bake_in_memory(env):
+    """BakeData of an environment with the default settings, without writing files."""
+    from .api import brdf_lut, prefilter, sh
+    from .specular import DEFAULT_SAMPLES
+    c = sh(env)
+    chain = prefilter(env)
+    lut = brdf_lut()
+    w = c.window
+    settings = (f"specular {chain[0].shape[1]}^2 x {len(chain)} levels, {DEFAULT_SAMPLES} samples; "
+                f"SH {c.bands} bands, window {w['kind']}"
+                + (f" {w['strength']:.3g}" if "strength" in w else "") + f"; LUT {lut.shape[0]}^2")
+    return BakeData(specular=chain, irradiance_sh=c.irradiance, lut=lut, source=env.source,
+                    settings=settings)
+
+
+# --------------------------------------------------------------------------- rendering
+
+@njit(**NJIT)
+def _lut_lookup(lut, NoV, roughness):
+    """Bilinear LUT lookup at uv = (NoV, roughness), texel centres at (i + .5)/N, clamped."""
+    h, w = lut.shape[0], lut.shape[1]
+    fx = min(max(NoV * w - 0.5, 0.0), w - 1.0)
+    fy = min(max(roughness * h - 0.5, 0.0), h - 1.0)
+    x0 = min(int(fx), max(w - 2, 0))
+    y0 = min(int(fy), max(h - 2, 0))
+    x1 = min(x0 + 1, w - 1)
+    y1 = min(y0 + 1, h - 1)
+    ax = fx - x0
+    ay = fy - y0
+    a = (lut[y0, x0, 0] * (1 - ax) + lut[y0, x1, 0] * ax) * (1 - ay) + \
+        (lut[y1, x0, 0] * (1 - ax) + lut[y1, x1, 0] * ax) * ay
+    b = (lut[y0, x0, 1] * (1 - ax) + lut[y0, x1, 1] * ax) * (1 - ay) + \
+        (lut[y1, x0, 1] * (1 - ax) + lut[y1, x1, 1] * ax) * ay
+    return a, b
+
+
+@njit(**NJIT_PARALLEL)
+def _render(width, height, cols, rows, roughness, f0, albedo, pyr, offsets, sizes, sh_rows,
+            bands, K, lut, supersample, tan_half_fov):
+    out = np.zeros((height, width, 3), np.float32)
+    cell = width // cols
+    radius = 0.42 * cell
+    levels = sizes.shape[0]
+    for y in prange(height):
+        basis = np.empty(bands * bands)
+        for x in range(width):
+            acc0 = 0.0
+            acc1 = 0.0
+            acc2 = 0.0
+            for sy in range(supersample):
+                for sx in range(supersample):
+                    px = x + (sx + 0.5) / supersample
+                    py = y + (sy + 0.5) / supersample
+                    col = min(int(px // cell), cols - 1)
+                    row = min(int(py // cell), rows - 1)
+                    lx = (px - (col + 0.5) * cell) / radius
+                    ly = -(py - (row + 0.5) * cell) / radius
+                    d2 = lx * lx + ly * ly
+                    if d2 <= 1.0:
+                        nx, ny, nz = lx, ly, math.sqrt(1.0 - d2)
+                        NoV = max(nz, 1e-4)
+                        # R = reflect(-v, n), v = (0, 0, 1)
+                        rx, ry, rz = 2.0 * nz * nx, 2.0 * nz * ny, 2.0 * nz * nz - 1.0
+                        r = roughness[col]
+                        s0, s1, s2 = sample_cube_trilinear(pyr, offsets, sizes, r * (levels - 1),
+                                                           rx, ry, rz)
+                        scale, bias = _lut_lookup(lut, NoV, r)
+                        sh_eval(bands, K, nx, ny, nz, basis)
+                        e0 = 0.0
+                        e1 = 0.0
+                        e2 = 0.0
+                        for k in range(bands * bands):
+                            e0 += sh_rows[k, 0] * basis[k]
+                            e1 += sh_rows[k, 1] * basis[k]
+                            e2 += sh_rows[k, 2] * basis[k]
+                        acc0 += albedo[row, 0] * max(e0, 0.0) + s0 * (f0[row, 0] * scale + bias)
+                        acc1 += albedo[row, 1] * max(e1, 0.0) + s1 * (f0[row, 1] * scale + bias)
+                        acc2 += albedo[row, 2] * max(e2, 0.0) + s2 * (f0[row, 2] * scale + bias)
+                    else:
+                        # the environment through a pinhole camera looking down -Z
+                        dx = (2.0 * px / width - 1.0) * tan_half_fov
+                        dy = -(2.0 * py / width - height / width) * tan_half_fov
+                        inv = 1.0 / math.sqrt(dx * dx + dy * dy + 1.0)
+                        b0, b1, b2 = sample_cube_trilinear(pyr, offsets, sizes, 0.0,
+                                                           dx * inv, dy * inv, -inv)
+                        acc0 += b0
+                        acc1 += b1
+                        acc2 += b2
+            n = supersample * supersample
+            out[y, x, 0] = acc0 / n
+            out[y, x, 1] = acc1 / n
+            out[y, x, 2] = acc2 / n
+    return out
+
+
+def sphere_layout(width, cols=6, rows=2):
+    """Cell size, radius and the centres (x, y) of sphere (row, col) in pixels."""
+    cell = width // cols
+    return {"cell": cell, "radius": 0.42 * cell, "cols": cols, "rows": rows,
+            "centre": lambda row, col: ((col + 0.5) * cell, (row + 0.5) * cell),
+            "roughness": np.linspace(0.0, 1.0, cols)}
+
+
+def render_spheres(data, width=1024, cols=6, supersample=2):
+    """Linear HDR image (2 * width/cols, width, 3) of the sphere grid, and its layout."""
+    lay = sphere_layout(width, cols)
+    height = 2 * lay["cell"]
+    pyr, offsets, sizes = pad_pyramid([np.ascontiguousarray(lv, np.float32) for lv in data.specular])
+    bands = int(round(math.sqrt(data.irradiance_sh.shape[0])))
+    f0 = np.array([DIELECTRIC_F0, GOLD_F0], np.float64)
+    albedo = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]])
+    img = _render(width, height, cols, 2, lay["roughness"], f0, albedo, pyr, offsets, sizes,
+                  np.ascontiguousarray(data.irradiance_sh, np.float64), bands,
+                  normalisation(bands), np.ascontiguousarray(data.lut, np.float32), supersample,
+                  math.tan(math.radians(FOV_DEGREES) / 2))
+    return img, lay
+
+
+def level_strip(data, width):
+    """Every prefiltered level as a latlong thumbnail, side by side: (h, width, 3)."""
+    count = len(data.specular)
+    thumb = max(2, (width // count) // 2 * 2)
+    tiles = [to_latlong("cube", np.ascontiguousarray(lv, np.float32), thumb) for lv in data.specular]
+    strip = np.zeros((thumb // 2, width, 3), np.float32)
+    for i, t in enumerate(tiles):
+        strip[:, i * thumb:(i + 1) * thumb] = t
+    return strip
+
+
+def tonemap(linear, exposure=0.0):
+    """ACES filmic (Narkowicz 2015 fit) of linear * 2^EV, then the sRGB transfer function."""
+    x = np.maximum(linear * (2.0 ** exposure), 0)
+    y = np.clip((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0, 1)
+    return np.where(y <= 0.0031308, 12.92 * y, 1.055 * np.power(y, 1 / 2.4) - 0.055).astype(np.float32)
+
+
+def caption(width, lines):
+    """A dark band with lines of text (OpenImageIO's bundled font)."""
+    import OpenImageIO as oiio
+    import textwrap
+    size = max(10, min(18, width // 60))
+    per_line = max(20, int(width / (0.55 * size)))
+    lines = [part for text in lines for part in textwrap.wrap(text, per_line)]
+    height = len(lines) * (size + 6) + size // 2 + 6
+    buf = oiio.ImageBuf(oiio.ImageSpec(width, height, 3, "float"))
+    oiio.ImageBufAlgo.fill(buf, (0.08, 0.08, 0.08))
+    for i, text in enumerate(lines):
+        oiio.ImageBufAlgo.render_text(buf, 8, (i + 1) * (size + 6), text, size, "",
+                                      (0.9, 0.9, 0.9))
+    return np.asarray(buf.get_pixels(oiio.FLOAT), np.float32).reshape(height, width, 3)
+
+
+def preview_image(data, width=1024, exposure=0.0):
+    """The whole picture, tone mapped and sRGB-encoded, (H, width, 3) in [0, 1]."""
+    spheres, _ = render_spheres(data, width)
+    strip = level_strip(data, width)
+    lines = [f"envbake preview of {os.path.basename(data.source)}: rows dielectric (F0 0.04, white) "
+             f"and gold; columns roughness 0 .. 1",
+             f"{data.settings}; tone mapping {TONEMAP}, exposure {exposure:+g} EV; strip: "
+             f"every prefiltered level"]
+    body = tonemap(np.concatenate([spheres, strip]), exposure)
+    return np.concatenate([body, caption(width, lines)])

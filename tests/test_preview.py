@@ -1,0 +1,84 @@
+import numpy as np
+import pytest
+
+from envbake import geometry as g
+from envbake.environment import Environment
+from envbake.preview import (DIELECTRIC_F0, GOLD_F0, bake_in_memory, render_spheres,
+                             sphere_layout)
+
+from conftest import DATA, direction_coded
+
+
+def _pixels_on_sphere(lay, row, col, count=40, seed=0):
+    """Pixel (x, y) whose centres fall inside sphere (row, col), and their n.v."""
+    rng = np.random.default_rng(seed)
+    cx, cy = lay["centre"](row, col)
+    out = []
+    while len(out) < count:
+        x = rng.integers(int(cx - lay["radius"]), int(cx + lay["radius"]))
+        y = rng.integers(int(cy - lay["radius"]), int(cy + lay["radius"]))
+        lx = (x + 0.5 - cx) / lay["radius"]
+        ly = -(y + 0.5 - cy) / lay["radius"]
+        if lx * lx + ly * ly < 0.95:
+            out.append((x, y, np.sqrt(1 - lx * lx - ly * ly)))
+    return out
+
+
+def _lut_at(lut, NoV, roughness):
+    from envbake.preview import _lut_lookup
+    return _lut_lookup(lut, NoV, roughness)
+
+
+def test_white_furnace_spheres_match_the_lut():
+    env = Environment("latlong", np.ones((64, 128, 3), np.float32))
+    data = bake_in_memory(env)
+    img, lay = render_spheres(data, width=384, supersample=1)
+    for col, r in enumerate(lay["roughness"]):
+        for x, y, NoV in _pixels_on_sphere(lay, 0, col):
+            scale, bias = _lut_at(data.lut, NoV, r)
+            want = 1.0 + DIELECTRIC_F0[0] * scale + bias          # diffuse E/pi = 1, specular 1
+            assert img[y, x, 0] == pytest.approx(want, rel=0.01)
+        for x, y, NoV in _pixels_on_sphere(lay, 1, col):
+            scale, bias = _lut_at(data.lut, NoV, r)
+            np.testing.assert_allclose(img[y, x], np.array(GOLD_F0) * scale + bias, rtol=0.01)
+
+
+def test_mirror_metal_reflects_the_right_direction():
+    env = Environment("latlong", direction_coded(g.latlong_directions(512, 256)))
+    data = bake_in_memory(env)
+    img, lay = render_spheres(data, width=600, supersample=1)
+    cx, cy = lay["centre"](1, 0)                  # gold, roughness 0
+    scale, bias = _lut_at(data.lut, 1.0, 0.0)
+    fresnel = np.array(GOLD_F0) * scale + bias
+    # at the centre n = v = +Z, so R = +Z
+    np.testing.assert_allclose(img[int(cy), int(cx)] / fresnel, [0.5, 0.5, 1.0], atol=0.02)
+    # half way to the right edge, n = (0.5, 0, 0.866): R = 2 (n.v) n - v
+    x = int(cx + 0.5 * lay["radius"])
+    lx = (x + 0.5 - cx) / lay["radius"]
+    n = np.array([lx, 0, np.sqrt(1 - lx * lx)])
+    R = 2 * n[2] * n - np.array([0, 0, 1])
+    scale, bias = _lut_at(data.lut, n[2], 0.0)
+    fresnel = np.array(GOLD_F0) * scale + bias
+    np.testing.assert_allclose(img[int(cy), x] / fresnel, 0.5 + 0.5 * R, atol=0.03)
+
+
+def test_preview_command_writes_a_png_of_the_asked_width(run, tmp_path):
+    from envbake.images import read_image
+    out = tmp_path / "p.png"
+    bake = tmp_path / "bake"
+    assert run("bake", f"{DATA}/sky_sun.hdr", "-o", bake, "--size", "32", "--lut-size", "16",
+               "--lut-samples", "64").exit_code == 0
+    r = run("preview", bake, "-o", out, "--width", 300, "--exposure", -2)
+    assert r.exit_code == 0, r.stderr
+    img = read_image(out)
+    assert img.format == "png" and img.pixel_type == "uint8" and img.pixels.shape[1] == 300
+    assert img.pixels.shape[0] > 100 and 0 < img.pixels.mean() < 1
+    r = run("preview", f"{DATA}/direction.exr", "-o", tmp_path / "q.png", "--width", 200)
+    assert r.exit_code == 0 and read_image(tmp_path / "q.png").pixels.shape[1] == 200
+    r = run("preview", tmp_path / "nothing", "-o", tmp_path / "x.png")
+    assert r.exit_code == 2 and "no such file" in r.stderr
+
+
+def test_sphere_layout():
+    lay = sphere_layout(600)
+    assert lay["cell"] == 100 and lay["centre"](1, 2) == (250, 150)
