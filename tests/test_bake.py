@@ -157,3 +157,21 @@ def test_makefile_example_builds_once(tmp_path):
     os.utime(work / "data_synthetic" / "constant.exr")
     r = subprocess.run(["make", "-j2", *flags], cwd=work / "examples", capture_output=True, text=True)
     assert r.stdout.count(" --threads 1 bake") == 1 and "constant.exr" in r.stdout
+
+
+def test_concurrent_cold_starts_share_a_valid_numba_cache(tmp_path):
+    """Two bakes starting at once with an empty numba cache both compile and write it; a third
+    run loads it. All three agree byte for byte."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    args = [f"{DATA}/direction.exr", *SMALL]
+    procs = [subprocess.Popen([_exe(), "bake", *args, "-o", str(tmp_path / f"o{k}")], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for k in range(2)]
+    for p in procs:
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+    r = subprocess.run([_exe(), "bake", *args, "-o", str(tmp_path / "o2")], env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert _digest(tmp_path / "o0") == _digest(tmp_path / "o1") == _digest(tmp_path / "o2")
+    assert any(f.endswith(".nbi") for _, _, fs in os.walk(tmp_path / "numba-cache") for f in fs)
