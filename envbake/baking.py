@@ -118,6 +118,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         "array_order": [s["path"] for s in sources],
         "outputs": [
             {"file": "sh.json", "kind": "sh", "container": "json", "bands": bands,
+             "window_option": window if window != "auto" else "auto (weakest Hann window "
+                              "with non-negative irradiance)",
              "window": [d["window"] for d in sh_docs] if len(sh_docs) > 1 else sh_docs[0]["window"],
              "coefficients": [{"radiance": d["radiance"], "irradiance": d["irradiance"]}
                               for d in sh_docs]},

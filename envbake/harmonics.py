@@ -209,7 +209,7 @@ def auto_window(radiance, kind="hann"):
     bands = int(round(math.sqrt(radiance.shape[0])))
     tolerance = 0.0
     if min_irradiance(radiance, {"kind": "none"}) >= tolerance:
-        return {"kind": "none", "auto": True}
+        return {"kind": "none"}
     lo, hi = 0.0, float(bands)      # at strength = bands only the constant band is left
     for _ in range(40):
         mid = 0.5 * (lo + hi)
@@ -217,7 +217,7 @@ def auto_window(radiance, kind="hann"):
             hi = mid
         else:
             lo = mid
-    return {"kind": kind, "strength": hi, "auto": True}
+    return {"kind": kind, "strength": hi}
 
 
 def resolve_window(radiance, kind, strength=None):

@@ -24,7 +24,7 @@ from numba import njit, prange
 from .config import NJIT, NJIT_PARALLEL
 from .errors import InputError
 from .harmonics import normalisation, sh_eval
-from .resample import pad_pyramid, sample_cube_trilinear, to_latlong
+from .resample import bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_latlong
 
 GOLD_F0 = (1.0, 0.782, 0.344)
 DIELECTRIC_F0 = (0.04, 0.04, 0.04)
@@ -117,21 +117,11 @@ def bake_in_memory(env):
 
 @njit(**NJIT)
 def _lut_lookup(lut, NoV, roughness):
-    """Bilinear LUT lookup at uv = (NoV, roughness), texel centres at (i + .5)/N, clamped."""
-    h, w = lut.shape[0], lut.shape[1]
-    fx = min(max(NoV * w - 0.5, 0.0), w - 1.0)
-    fy = min(max(roughness * h - 0.5, 0.0), h - 1.0)
-    x0 = min(int(fx), max(w - 2, 0))
-    y0 = min(int(fy), max(h - 2, 0))
-    x1 = min(x0 + 1, w - 1)
-    y1 = min(y0 + 1, h - 1)
-    ax = fx - x0
-    ay = fy - y0
-    a = (lut[y0, x0, 0] * (1 - ax) + lut[y0, x1, 0] * ax) * (1 - ay) + \
-        (lut[y1, x0, 0] * (1 - ax) + lut[y1, x1, 0] * ax) * ay
-    b = (lut[y0, x0, 1] * (1 - ax) + lut[y0, x1, 1] * ax) * (1 - ay) + \
-        (lut[y1, x0, 1] * (1 - ax) + lut[y1, x1, 1] * ax) * ay
-    return a, b
+    """Bilinear LUT lookup at uv = (NoV, roughness), texel centres at (i + .5)/N, clamped:
+    (scale, bias)."""
+    fx = NoV * lut.shape[1] - 0.5
+    fy = roughness * lut.shape[0] - 0.5
+    return bilinear_clamped(lut, fx, fy, 0), bilinear_clamped(lut, fx, fy, 1)
 
 
 @njit(**NJIT_PARALLEL)

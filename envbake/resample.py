@@ -94,21 +94,32 @@ def sample_cube_trilinear(pyr, offsets, sizes, lod, x, y, z):
 
 
 @njit(**NJIT)
-def _sample_face_clamped(faces, face, sc, tc):
-    n = faces.shape[1]
-    fx = min(max((sc + 1.0) * 0.5 * n - 0.5, 0.0), n - 1.0)
-    fy = min(max((tc + 1.0) * 0.5 * n - 0.5, 0.0), n - 1.0)
-    x0 = min(int(fx), max(n - 2, 0))
-    y0 = min(int(fy), max(n - 2, 0))
-    x1 = min(x0 + 1, n - 1)
-    y1 = min(y0 + 1, n - 1)
+def bilinear_clamped(img, fx, fy, c):
+    """Bilinear lookup of channel c of an (h, w, C) image at texel coordinates (fx, fy), the
+    centre of texel (i, j) at (i, j); clamped to the edge texels."""
+    h, w = img.shape[0], img.shape[1]
+    fx = min(max(fx, 0.0), w - 1.0)
+    fy = min(max(fy, 0.0), h - 1.0)
+    x0 = min(int(fx), max(w - 2, 0))
+    y0 = min(int(fy), max(h - 2, 0))
+    x1 = min(x0 + 1, w - 1)
+    y1 = min(y0 + 1, h - 1)
     ax = fx - x0
     ay = fy - y0
+    top = img[y0, x0, c] * (1.0 - ax) + img[y0, x1, c] * ax
+    bot = img[y1, x0, c] * (1.0 - ax) + img[y1, x1, c] * ax
+    return top * (1.0 - ay) + bot * ay
+
+
+@njit(**NJIT)
+def _sample_face_clamped(faces, face, sc, tc):
+    n = faces.shape[1]
+    fx = (sc + 1.0) * 0.5 * n - 0.5
+    fy = (tc + 1.0) * 0.5 * n - 0.5
+    f = faces[face]
     out = np.empty(3)
     for c in range(3):
-        top = faces[face, y0, x0, c] * (1.0 - ax) + faces[face, y0, x1, c] * ax
-        bot = faces[face, y1, x0, c] * (1.0 - ax) + faces[face, y1, x1, c] * ax
-        out[c] = top * (1.0 - ay) + bot * ay
+        out[c] = bilinear_clamped(f, fx, fy, c)
     return out
 
 

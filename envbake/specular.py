@@ -212,19 +212,21 @@ def tangent_frame(x, y, z):
 
 
 @njit(**NJIT)
-def _points_term(rx, ry, rz, p_dirs, p_energy, alpha):
-    """The hot points' part at r: sum_j E_j D(h_j) (r.w_j)+, E_j already divided by C(alpha)."""
+def lobe_sum(rx, ry, rz, dirs, values, alpha):
+    """sum_j values_j D(h_j) (r.w_j)+ over directions w_j, for the four columns of values."""
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
-    for p in range(p_dirs.shape[0]):
-        c = rx * p_dirs[p, 0] + ry * p_dirs[p, 1] + rz * p_dirs[p, 2]
+    a3 = 0.0
+    for p in range(dirs.shape[0]):
+        c = rx * dirs[p, 0] + ry * dirs[p, 1] + rz * dirs[p, 2]
         if c > 0.0:
             w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
-            a0 += p_energy[p, 0] * w
-            a1 += p_energy[p, 1] * w
-            a2 += p_energy[p, 2] * w
-    return a0, a1, a2
+            a0 += values[p, 0] * w
+            a1 += values[p, 1] * w
+            a2 += values[p, 2] * w
+            a3 += values[p, 3] * w
+    return a0, a1, a2, a3
 
 
 @njit(**NJIT_PARALLEL)
@@ -254,7 +256,8 @@ def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
                 a0 += cr * s_nol[k]
                 a1 += cg * s_nol[k]
                 a2 += cb * s_nol[k]
-            h0, h1, h2 = _points_term(rx, ry, rz, p_dirs, p_energy, alpha)
+            # hot points: energies E_j (already divided by C(alpha)) times D(h) (r.w)+
+            h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
             out[fj // n, j, i, 0] = a0 / wsum + h0
             out[fj // n, j, i, 1] = a1 / wsum + h1
             out[fj // n, j, i, 2] = a2 / wsum + h2
@@ -264,7 +267,8 @@ def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
 @njit(**NJIT_PARALLEL)
 def _direct_faces(n, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
     """P(r) summed over the texels of a coarse source mip: sum L_j omega_j w / sum omega_j w,
-    w = D(h)(r.w_j)+, plus the hot points (energies already divided by C(alpha))."""
+    w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (energies
+    already divided by C(alpha))."""
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     for fj in prange(nf * n):
@@ -273,19 +277,8 @@ def _direct_faces(n, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha
         tc = 2.0 * (j + 0.5) / n - 1.0
         for i in range(n):
             rx, ry, rz = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            wsum = 0.0
-            for s in range(src_dirs.shape[0]):
-                c = rx * src_dirs[s, 0] + ry * src_dirs[s, 1] + rz * src_dirs[s, 2]
-                if c > 0.0:
-                    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
-                    a0 += src_energy[s, 0] * w
-                    a1 += src_energy[s, 1] * w
-                    a2 += src_energy[s, 2] * w
-                    wsum += src_energy[s, 3] * w
-            h0, h1, h2 = _points_term(rx, ry, rz, p_dirs, p_energy, alpha)
+            a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
+            h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
             out[fj // n, j, i, 0] = a0 / wsum + h0
             out[fj // n, j, i, 1] = a1 / wsum + h1
             out[fj // n, j, i, 2] = a2 / wsum + h2
@@ -379,7 +372,7 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
         alpha = roughness * roughness
         n = max(1, size >> level)
         p_dirs, p_energy = cluster_points(hot_dirs, hot_energy, weights, alpha / 8.0)
-        p_energy = p_energy / normalisation(alpha)
+        p_energy = np.concatenate([p_energy / normalisation(alpha), np.zeros((len(p_energy), 1))], 1)
         direct, m = level_method(n, alpha, source_size)
         if direct:
             mip = pyramid[int(math.log2(source_size // m))]
