@@ -123,15 +123,13 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
              "window": [d["window"] for d in sh_docs] if len(sh_docs) > 1 else sh_docs[0]["window"],
              "coefficients": [{"radiance": d["radiance"], "irradiance": d["irradiance"]}
                               for d in sh_docs]},
-            {"file": "irradiance" + ext, "files": _files("irradiance" + ext, len(inputs), format),
-             "kind": "irradiance", "container": format,
+            {"file": "irradiance" + ext, "kind": "irradiance", "container": format,
              "pixel_format": pixel_format, "face_size": irradiance_size, "cubes": len(inputs),
              "levels": [{"level": 0, "face_size": irradiance_size}],
              "method": irradiance_method, "stores": "E/pi",
              "window": sh_docs[0]["window"] if irradiance_method == "sh" else None,
              "colour_space": colour_space},
-            {"file": "specular" + ext, "files": _files("specular" + ext, len(inputs), format),
-             "kind": "specular", "container": format,
+            {"file": "specular" + ext, "kind": "specular", "container": format,
              "pixel_format": pixel_format, "face_size": size, "cubes": len(inputs),
              "levels": [{"level": i, "face_size": max(1, size >> i), "roughness": r, "alpha": r * r}
                         for i, r in enumerate(roughness)],
@@ -148,14 +146,6 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
     return manifest
-
-
-def _files(name, cubes, container):
-    """The files holding an array: one DDS, or one OpenEXR file per cube."""
-    if container == "exr":
-        from .files import exr_array_paths
-        return exr_array_paths(name, cubes)
-    return [name]
 
 
 def _default_samples():

@@ -91,22 +91,19 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
         data = dds.encode_dds(levels, format, cube=True, legacy=(dds_header == "legacy"))
         from .atomic import write_bytes
         write_bytes(path, data)
+    elif ext == ".exr" and len(cubes) == 1:
+        images.write_exr_cube(path, cubes[0], exr_pixel_type(format),
+                              dict(attributes or {}, **(part_attributes or [{}])[0]))
     elif ext == ".exr":
-        # OpenImageIO cannot write MIP levels into a multi-part OpenEXR file, so an array of
-        # cubes becomes one cube env map file per cube: NAME.0.exr, NAME.1.exr, ...
-        for k, path_k in enumerate(exr_array_paths(path, len(cubes))):
-            images.write_exr_cube(path_k, cubes[k], exr_pixel_type(format),
-                                  dict(attributes or {}, **((part_attributes or [{}] * len(cubes))[k])))
+        # an array: one part per cube (OpenImageIO cannot write MIP levels into parts)
+        from .atomic import write_bytes
+        from .exr_multipart import encode_multipart_cubes
+        parts = [dict(attributes or {}, **((part_attributes or [{}] * len(cubes))[k]),
+                      **{"envbake:levels": len(c), "name": f"cube{k}"}) for k, c in enumerate(cubes)]
+        write_bytes(path, encode_multipart_cubes([images.exr_cube_chain(c) for c in cubes],
+                                                 exr_pixel_type(format), parts))
     else:
         raise UsageError(f"{path}: a cube map is written as .dds or .exr, not {ext or 'no extension'}")
-
-
-def exr_array_paths(path, count):
-    """The file of each cube of an EXR array: the path itself for one cube, else NAME.k.exr."""
-    if count == 1:
-        return [os.fspath(path)]
-    stem = os.path.splitext(os.fspath(path))[0]
-    return [f"{stem}.{k}.exr" for k in range(count)]
 
 
 def exr_pixel_type(format):

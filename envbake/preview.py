@@ -75,7 +75,7 @@ def load_bake(path):
         with open(manifest_path) as f:
             manifest = json.load(f)
         outputs = {o["kind"]: o for o in manifest["outputs"]}
-        spec_file = outputs["specular"].get("files", [outputs["specular"]["file"]])[0]
+        spec_file = outputs["specular"]["file"]
         lut_out = outputs["brdf_lut"]
     except FileNotFoundError:
         raise InputError(f"{manifest_path}: no such file; give a bake directory, its "

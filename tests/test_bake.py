@@ -91,17 +91,16 @@ def test_cube_map_array_equals_single_bakes(run, tmp_path):
             np.testing.assert_array_equal(arr.levels[m_][6 * k:6 * k + 6], one.levels[m_])
         irr = read_dds(tmp_path / "arr" / "irradiance.dds").levels[0][6 * k:6 * k + 6]
         np.testing.assert_array_equal(irr, read_dds(single / "irradiance.dds").levels[0])
-    # EXR: one cube env map file per cube (OpenImageIO writes no MIP-mapped multi-part files)
+    # EXR: one multi-part file, a whole cube env map per part
     assert run("bake", *inputs, "-o", tmp_path / "arr_exr", *SMALL, "--format", "exr",
                "--cube-format", "rgba32f").exit_code == 0
-    m = json.loads((tmp_path / "arr_exr" / "manifest.json").read_text())
-    spec = [o for o in m["outputs"] if o["kind"] == "specular"][0]
-    assert spec["files"] == ["specular.0.exr", "specular.1.exr"]
+    img = read_image(tmp_path / "arr_exr" / "specular.exr", all_levels=True)
+    assert len(img.mips) == 2 and img.cube_env and img.attributes["envbake:levels"] == 3
     for k in range(2):
-        img = read_image(tmp_path / "arr_exr" / spec["files"][k], all_levels=True)
-        assert img.cube_env and img.attributes["envbake:source"] == inputs[k]
-        np.testing.assert_array_equal(img.mips[0][1].reshape(6, 16, 16, 3),
-                                      arr.levels[1][6 * k:6 * k + 6, ..., :3])
+        assert [lv.shape[:2] for lv in img.mips[k]][:3] == [(192, 32), (96, 16), (48, 8)]
+        for m_ in range(3):
+            np.testing.assert_array_equal(img.mips[k][m_].reshape(arr.levels[m_][6 * k:6 * k + 6, ..., :3].shape),
+                                          arr.levels[m_][6 * k:6 * k + 6, ..., :3])
 
 
 def test_python_api(tmp_path):
