@@ -18,13 +18,17 @@ def d_ggx(NoH, alpha):
 
 
 @njit(**NJIT)
+def smith_correlated_term(NoX, a2):
+    """sqrt(NoX^2 (1 - a^2) + a^2), one direction's part of the height-correlated Smith V."""
+    return math.sqrt(NoX * NoX * (1.0 - a2) + a2)
+
+
+@njit(**NJIT)
 def v_smith_ggx_correlated(NoV, NoL, alpha):
     """Height-correlated Smith visibility V = G / (4 NoV NoL) (Heitz 2014, eq. 99):
     0.5 / (NoL sqrt(NoV^2 (1 - a^2) + a^2) + NoV sqrt(NoL^2 (1 - a^2) + a^2))."""
     a2 = alpha * alpha
-    gv = NoL * math.sqrt(NoV * NoV * (1.0 - a2) + a2)
-    gl = NoV * math.sqrt(NoL * NoL * (1.0 - a2) + a2)
-    return 0.5 / (gv + gl)
+    return 0.5 / (NoL * smith_correlated_term(NoV, a2) + NoV * smith_correlated_term(NoL, a2))
 
 
 @njit(**NJIT)

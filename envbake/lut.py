@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .brdf import d_charlie, fresnel_schlick_weight, v_neubelt
+from .brdf import d_charlie, fresnel_schlick_weight, smith_correlated_term, v_neubelt
 from .config import LUT_SAMPLES, NJIT, NJIT_FAST, NJIT_PARALLEL
 from .errors import UsageError
 from .sampling import fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx
@@ -59,7 +59,7 @@ def dfg(NoV, alpha, disc):
     s = 0.5 * (1.0 + hz)
     inv_g1 = 1.0 / smith_g1_ggx(NoV, alpha)
     a2 = alpha * alpha
-    lambda_v = math.sqrt(NoV * NoV * (1.0 - a2) + a2)
+    lambda_v = smith_correlated_term(NoV, a2)
     a = 0.0
     b = 0.0
     samples = disc.shape[0]
@@ -76,8 +76,8 @@ def dfg(NoV, alpha, disc):
         VoH = vx * hx_ + vz * hz_
         NoL = 2.0 * VoH * hz_ - vz            # l = 2 (v.h) h - v
         if NoL > 0.0 and VoH > 0.0:
-            # v_smith_ggx_correlated(NoV, NoL, alpha) with its NoV term hoisted
-            vis = 0.5 / (NoL * lambda_v + NoV * math.sqrt(NoL * NoL * (1.0 - a2) + a2))
+            # brdf.v_smith_ggx_correlated(NoV, NoL, alpha) with its NoV term hoisted
+            vis = 0.5 / (NoL * lambda_v + NoV * smith_correlated_term(NoL, a2))
             g_vis = vis * 4.0 * NoV * NoL * inv_g1
             fc = fresnel_schlick_weight(VoH)
             a += (1.0 - fc) * g_vis
