@@ -4,8 +4,6 @@ import json
 import click
 
 
-
-
 def _fmt(v):
     return "-" if v is None else f"{v:.6g}"
 

@@ -8,6 +8,7 @@ import os
 import numpy as np
 
 from . import dds, images, layouts, spaces
+from .atomic import write_bytes
 from .environment import Environment, as_rgb, sanitize_pixels
 from .errors import InputError, UsageError
 from .geometry import FACE_SHORT
@@ -89,14 +90,12 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
                              f"{', '.join(dds.WRITABLE_CUBE)}")
         levels = [np.concatenate([c[m] for c in cubes]) for m in range(len(cubes[0]))]
         data = dds.encode_dds(levels, format, cube=True, legacy=(dds_header == "legacy"))
-        from .atomic import write_bytes
         write_bytes(path, data)
     elif ext == ".exr" and len(cubes) == 1:
         images.write_exr_cube(path, cubes[0], exr_pixel_type(format),
                               dict(attributes or {}, **(part_attributes or [{}])[0]))
     elif ext == ".exr":
         # an array: one part per cube (OpenImageIO cannot write MIP levels into parts)
-        from .atomic import write_bytes
         from .exr_multipart import encode_multipart_cubes
         parts = [dict(attributes or {}, **((part_attributes or [{}] * len(cubes))[k]),
                       **{"envbake:levels": len(c), "name": f"cube{k}"}) for k, c in enumerate(cubes)]
@@ -118,16 +117,9 @@ def write_environment(path, env, layout, size, format="rgba16f", dds_header="dx1
                       attributes=None):
     """Reproject `env` and write it in `layout` (cube, latlong, hcross, vcross, hstrip, vstrip).
     size: face size for cube layouts, width for latlong (None: keep the source resolution)."""
-    ext = _ext(path)
     if layout == "latlong":
         width = size or (env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1])
-        img = env.latlong(width)
-        if ext == ".dds":
-            data = dds.encode_dds([img[None]], format, cube=False, legacy=(dds_header == "legacy"))
-            from .atomic import write_bytes
-            return write_bytes(path, data)
-        return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
-                                  attributes)
+        return _write_flat(path, env.latlong(width), format, dds_header, attributes)
     n = size or (env.pixels.shape[1] if env.kind == "cube" else max(1, env.pixels.shape[1] // 4))
     faces = env.cube(n)
     if layout == "cube":
@@ -135,11 +127,15 @@ def write_environment(path, env, layout, size, format="rgba16f", dds_header="dx1
     if layout not in layouts.CUBE_LAYOUTS:
         raise UsageError(f"unknown layout {layout!r}; use cube, latlong, "
                          f"{', '.join(layouts.CUBE_LAYOUTS)}")
-    img = layouts.layout_from_faces(faces, layout)
+    return _write_flat(path, layouts.layout_from_faces(faces, layout), format, dds_header, attributes)
+
+
+def _write_flat(path, img, format, dds_header, attributes):
+    """One 2D image as a DDS texture or an EXR/HDR/PNG file."""
+    ext = _ext(path)
     if ext == ".dds":
-        data = dds.encode_dds([img[None]], format, cube=False, legacy=(dds_header == "legacy"))
-        from .atomic import write_bytes
-        return write_bytes(path, data)
+        return write_bytes(path, dds.encode_dds([img[None]], format, cube=False,
+                                                legacy=(dds_header == "legacy")))
     return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
                               attributes)
 
@@ -224,7 +220,6 @@ def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
             format = {"rg16f": "rgba16f", "rg32f": "rgba32f"}.get(format, format)
         elif format not in dds.WRITABLE_LUT:
             raise UsageError(f"--format {format} is not a LUT format; use rg16f or rg32f")
-        from .atomic import write_bytes
         write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
                                          legacy=(dds_header == "legacy")))
     elif ext == ".exr":
