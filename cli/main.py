@@ -47,6 +47,14 @@ class EnvbakeGroup(click.Group):
         except KeyboardInterrupt:
             click.echo("envbake: interrupted; no output was left behind", err=True)
             sys.exit(130)
+        except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort):
+            raise                       # click's own usage errors: exit 2 with its message
+        except OSError as exc:
+            _fail(f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror or exc}", 1,
+                  (ctx.obj or {}).get("verbose", 0) > 0)
+        except Exception as exc:  # noqa: BLE001 - a bug: still one line, traceback with -v
+            _fail(f"internal error: {type(exc).__name__}: {exc} (run with -v for the traceback "
+                  "and report it)", 1, (ctx.obj or {}).get("verbose", 0) > 0)
 
 
 def _fail(exc, status, verbose):

@@ -102,3 +102,12 @@ def test_traceback_only_with_verbose(tmp_path):
                        capture_output=True, text=True, env=env, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" in r.stderr
     assert not (tmp_path / "o.dds").exists()
+
+
+def test_write_error_exits_1_with_one_line(run, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = run("lut", "-o", blocker / "sub" / "lut.dds", "--size", 4, "--samples", 16)
+    assert r.exit_code == 1, (r.exit_code, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "lut.dds" in lines[0] and "Traceback" not in r.stderr
