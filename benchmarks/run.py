@@ -189,6 +189,9 @@ def main():
     inputs = make_inputs()
     tmp = tempfile.mkdtemp(prefix="envbake-bench-")
     sky, sky4k, city = inputs["sky1024"], inputs["sky4096"], inputs["city1024"]
+    synthetic = sorted(os.path.join(REPO, "data_synthetic", f)
+                       for f in os.listdir(os.path.join(REPO, "data_synthetic"))
+                       if f.endswith((".exr", ".hdr")))
     lines = []
 
     def out(s=""):
@@ -218,11 +221,13 @@ def main():
                                       "--size", "512"], ("prefilter:512", sky)),
         ("lut 128", [exe, "lut", "-o", os.path.join(tmp, "lut.dds")], ("lut", "-")),
         ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
+        ("bake data_synthetic/* (array of 4)", [exe, "bake", *synthetic, "-o",
+                                                os.path.join(tmp, "bake_synthetic")], None),
     ]
     if not args.quick:
         commands.insert(2, ("sh 4096x2048", [exe, "sh", sky4k, "-o", os.path.join(tmp, "sh4.json")],
                             ("sh", sky4k)))
-        commands.insert(-1, ("prefilter 256/6 4096x2048",
+        commands.insert(-2, ("prefilter 256/6 4096x2048",
                              [exe, "prefilter", sky4k, "-o", os.path.join(tmp, "s4.dds")],
                              ("prefilter:256", sky4k)))
     out("| command | wall s | CPU s | peak RSS MiB | import s | numba cache load s | numba compile s | read s | compute s | write s |")

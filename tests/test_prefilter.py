@@ -172,3 +172,35 @@ def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
         np.testing.assert_array_equal(a.levels[m][:6], dds.levels[m])
     r = run("prefilter", src, "-o", out, "--size", 32, "--levels", 7)
     assert r.exit_code == 2 and "--levels 7" in r.stderr
+
+
+def test_prefilter_options_clamp_source_size_formats(run, tmp_path):
+    from envbake.dds import read_dds
+    src = f"{DATA}/sky_sun.hdr"
+    base = tmp_path / "base.dds"
+    assert run("prefilter", src, "-o", base, "--size", 16, "--format", "rgba32f").exit_code == 0
+    clamped = tmp_path / "clamped.dds"
+    assert run("prefilter", src, "-o", clamped, "--size", 16, "--format", "rgba32f",
+               "--clamp", 10).exit_code == 0
+    a, b = read_dds(base), read_dds(clamped)
+    assert b.levels[0][..., :3].max() <= 10.5 < a.levels[0][..., :3].max()
+    assert b.levels[-1].mean() < a.levels[-1].mean()          # the sun's energy is clipped away
+    small = tmp_path / "small_source.dds"
+    assert run("prefilter", src, "-o", small, "--size", 16, "--source-size", 32,
+               "--format", "rgba32f").exit_code == 0
+    # a coarser source pyramid changes the sampled levels little
+    np.testing.assert_allclose(read_dds(small).levels[1], a.levels[1], rtol=0.05)
+    for fmt in ("r11g11b10f", "rgb9e5"):
+        out = tmp_path / f"{fmt}.dds"
+        assert run("prefilter", src, "-o", out, "--size", 16, "--format", fmt).exit_code == 0
+        d = read_dds(out)
+        assert d.format == fmt
+        np.testing.assert_allclose(d.levels[1], a.levels[1][..., :3], rtol=0.02)
+    legacy = tmp_path / "legacy.dds"
+    assert run("prefilter", src, "-o", legacy, "--size", 16, "--dds-header", "legacy").exit_code == 0
+    assert read_dds(legacy).legacy_header
+    r = run("prefilter", src, "-o", tmp_path / "x.dds", "--size", 16, "--format", "rgb9e5",
+            "--dds-header", "legacy")
+    assert r.exit_code == 2 and "no D3DFMT code" in r.stderr
+    r = run("prefilter", src, "-o", tmp_path / "x.hdr", "--size", 16)
+    assert r.exit_code == 2 and ".dds or .exr" in r.stderr
