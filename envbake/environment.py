@@ -20,11 +20,6 @@ class Environment:
     layout: str = ""
     colour_space: str = spaces.DEFAULT
 
-    @property
-    def size(self):
-        """Face size of a cube, width of a latlong."""
-        return self.pixels.shape[1] if self.kind == "cube" else self.pixels.shape[1]
-
     def cube(self, size):
         """The environment as cube faces (6, size, size, 3), area-resampled if needed."""
         if self.kind == "cube" and self.pixels.shape[1] == size:
