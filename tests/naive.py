@@ -150,3 +150,27 @@ def prefilter_brute_force(kind, pixels, out_dirs, alpha, chunk=256):
         w = ggx_d(NoH, alpha) * np.maximum(cos, 0) * omega
         out[s:s + chunk] = (w @ L) / w.sum(1, keepdims=True)
     return out.reshape(out_dirs.shape)
+
+
+def charlie_dfg(size, n_theta=2048, n_phi=256):
+    """The sheen term per texel centre: integral of D_charlie(h) V_neubelt NoL dl, written in
+    h: 4 VoH dh, on a midpoint grid over the hemisphere of h (phi in [0, pi], doubled)."""
+    t = (np.arange(n_theta) + 0.5) / n_theta * (np.pi / 2)
+    p = (np.arange(n_phi) + 0.5) / n_phi * np.pi
+    T, P = np.meshgrid(t, p, indexing="ij")
+    h = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
+    dh = (np.sin(T) * (np.pi / 2 / n_theta) * (np.pi / n_phi)).reshape(-1) * 2
+    out = np.zeros((size, size))
+    for r in range(size):
+        alpha = ((r + 0.5) / size) ** 2
+        sin_h = np.sqrt(np.maximum(1 - h[:, 2] ** 2, 0))
+        D = (2 + 1 / alpha) * sin_h ** (1 / alpha) / (2 * np.pi)
+        for c in range(size):
+            NoV = (c + 0.5) / size
+            v = np.array([np.sqrt(1 - NoV ** 2), 0, NoV])
+            VoH = h @ v
+            NoL = 2 * VoH * h[:, 2] - NoV
+            ok = (NoL > 0) & (VoH > 0)
+            V = 1 / (4 * (NoL + NoV - NoL * NoV))
+            out[r, c] = np.sum(np.where(ok, D * V * NoL * 4 * VoH * dh, 0))
+    return out

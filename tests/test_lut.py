@@ -61,3 +61,9 @@ def test_lut_files_keep_the_axes(run, tmp_path, ext):
     np.testing.assert_allclose(img[..., :2], want, atol=tol)
     # row 0 (top, first in the file) is the smoothest: scale + bias ~ 1 at every NoV
     assert np.abs(img[0, :, 0] + img[0, :, 1] - 1).max() < 5e-3
+
+
+def test_cloth_term_matches_naive_quadrature():
+    ref = naive.charlie_dfg(8, 4096, 512)
+    got = brdf_lut(8, cloth=True)[..., 2]
+    assert np.abs(got - ref).max() < 3e-3
