@@ -49,6 +49,10 @@ class EnvbakeGroup(click.Group):
             sys.exit(130)
         except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort):
             raise                       # click's own usage errors: exit 2 with its message
+        except BrokenPipeError:
+            # the reader went away (`envbake info x | head`): stop quietly, as SIGPIPE would
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            sys.exit(141)
         except OSError as exc:
             _fail(f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror or exc}", 1,
                   (ctx.obj or {}).get("verbose", 0) > 0)
@@ -143,8 +147,11 @@ def main():
         print(code, file=sys.stderr)
         code = 1
     logging.shutdown()
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, ValueError):
+            pass
     os._exit(code)
 
 
