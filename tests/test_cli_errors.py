@@ -113,12 +113,14 @@ def test_write_error_exits_1_with_one_line(run, tmp_path):
     assert len(lines) == 1 and "lut.dds" in lines[0] and "Traceback" not in r.stderr
 
 
-def test_help_and_version_import_no_numba():
+def test_help_and_version_import_no_numba(tmp_path):
     code = ("import sys\nimport envbake.cli.main as m\n"
             "for args in (['--help'], ['--version'], ['bake', '--help'], ['prefilter', '--help']):\n"
             "    try:\n        m.cli.main(args, prog_name='envbake')\n    except SystemExit:\n        pass\n"
             "print('NUMBA' if 'numba' in sys.modules else 'NO-NUMBA')\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    # cwd away from the checkout: `python -c` puts the cwd first on sys.path, and the
+    # checkout's envbake/ has no cli/ (that is mapped in by the installed package)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "NO-NUMBA"
     assert "$ envbake bake" in r.stdout and "$ envbake prefilter" in r.stdout
