@@ -1,12 +1,14 @@
 """Options shared by several commands, defined once."""
 import click
 
+from envbake.config import MAX_SIZE
+
 
 def _power_of_two(ctx, param, value):
     if value is None:
         return value
-    if value < 1 or value & (value - 1) or value > 16384:
-        raise click.BadParameter(f"{value} is not a power of two from 1 to 16384 "
+    if value < 1 or value & (value - 1) or value > MAX_SIZE:
+        raise click.BadParameter(f"{value} is not a power of two from 1 to {MAX_SIZE} "
                                  f"(try {1 << max(0, min(14, round(max(value, 1)).bit_length() - 1))})")
     return value
 

@@ -18,5 +18,5 @@ LUT_SAMPLES = 2048
 SH_BANDS = 3
 SH_MAX_BANDS = 8
 
-# Texel dynamic range checks.
+# Largest power-of-two --size accepted.
 MAX_SIZE = 16384

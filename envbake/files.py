@@ -13,8 +13,6 @@ from .environment import Environment, as_rgb, sanitize_pixels
 from .errors import InputError, UsageError
 from .geometry import FACE_SHORT
 
-CUBE_EXTENSIONS = (".dds", ".exr")
-IMAGE_EXTENSIONS = (".exr", ".hdr", ".png")
 
 
 def _ext(path):
@@ -164,14 +162,12 @@ def inspect_file(path):
     info = {"file": path}
     if _ext(path) == ".dds" and "{face}" not in path:
         d = dds.read_dds(path)
-        n_el = d.levels[0].shape[0]
         info.update(container="dds", format=d.format,
                     header="legacy" if d.legacy_header else "dx10",
                     layout="cube" if d.cube else "2d", width=d.width, height=d.height,
                     levels=len(d.levels), array_size=d.array_size,
                     level_sizes=[[lv.shape[2], lv.shape[1]] for lv in d.levels])
-        top = d.levels[0] if n_el else d.levels[0]
-        info.update(_stats(top))
+        info.update(_stats(d.levels[0]))
         if not d.cube and d.array_size == 1:
             try:
                 info["environment_layout"] = layouts.detect_layout(d.width, d.height, path)

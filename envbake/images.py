@@ -111,9 +111,7 @@ def _check_pixel_type(path, pixel_type):
     allowed = {".exr": ("half", "float"), ".hdr": ("float",), ".png": ("uint8", "uint16")}
     if ext not in allowed:
         raise UsageError(f"{path}: unknown output extension {ext!r}; use .exr, .hdr, .png or .dds")
-    if pixel_type not in allowed[ext]:
-        pixel_type = allowed[ext][0] if ext != ".exr" else pixel_type
-    return pixel_type
+    return pixel_type if pixel_type in allowed[ext] else allowed[ext][0]
 
 
 def write_image(path, pixels, pixel_type="half", attributes=None):

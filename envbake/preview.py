@@ -16,7 +16,7 @@ level as a latlong, and a caption. Tone mapping: ACES filmic (Narkowicz 2015 fit
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
@@ -41,7 +41,6 @@ class BakeData:
     lut: np.ndarray
     source: str
     settings: str = ""
-    extra: dict = field(default_factory=dict)
 
 
 # --------------------------------------------------------------------------- inputs

@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit, prange
 
 from .brdf import d_ggx
-from .config import NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
+from .config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from .errors import UsageError
 from .geometry import (cube_directions, cube_solid_angles, directions_to_face, face_direction,
                        latlong_solid_angles)
@@ -320,8 +320,8 @@ def plan(size, levels, samples, source_size):
 
 
 def check_options(size, levels):
-    if size < 1 or size & (size - 1) or size > 16384:
-        raise UsageError(f"--size {size} is not a power of two from 1 to 16384")
+    if size < 1 or size & (size - 1) or size > MAX_SIZE:
+        raise UsageError(f"--size {size} is not a power of two from 1 to {MAX_SIZE}")
     max_levels = int(math.log2(size)) + 1
     if not 1 <= levels <= max_levels:
         raise UsageError(f"--levels {levels} does not fit a {size} face: use 1 to {max_levels} "
