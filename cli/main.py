@@ -23,7 +23,14 @@ class _Interrupted(BaseException):
         self.signum = signum
 
 
+_received_signal = []
+
+
 def _on_signal(signum, frame):
+    # Remember the signal as well as raising: when it lands inside a callback from compiled
+    # code (numba compiling a kernel), the exception can be swallowed there and surface as
+    # some other error; the run was interrupted all the same.
+    _received_signal.append(signum)
     raise _Interrupted(signum)
 
 
@@ -31,34 +38,35 @@ class EnvbakeGroup(click.Group):
     """Runs a command and turns envbake errors into one line on stderr and an exit status."""
 
     def invoke(self, ctx):
-        verbose = False
         try:
             return super().invoke(ctx)
-        except (InputError, UsageError) as exc:
-            verbose = (ctx.obj or {}).get("verbose", 0) > 0
-            _fail(exc, 2, verbose)
-        except EnvbakeError as exc:
-            verbose = (ctx.obj or {}).get("verbose", 0) > 0
-            _fail(exc, 1, verbose)
-        except _Interrupted as exc:
-            click.echo(f"envbake: interrupted by signal {exc.signum}; no output was left behind",
-                       err=True)
-            sys.exit(128 + exc.signum)
-        except KeyboardInterrupt:
-            click.echo("envbake: interrupted; no output was left behind", err=True)
-            sys.exit(130)
-        except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort):
+        except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort,
+                SystemExit):
             raise                       # click's own usage errors: exit 2 with its message
-        except BrokenPipeError:
-            # the reader went away (`envbake info x | head`): stop quietly, as SIGPIPE would
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-            sys.exit(141)
-        except OSError as exc:
-            _fail(f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror or exc}", 1,
-                  (ctx.obj or {}).get("verbose", 0) > 0)
-        except Exception as exc:  # noqa: BLE001 - a bug: still one line, traceback with -v
-            _fail(f"internal error: {type(exc).__name__}: {exc} (run with -v for the traceback "
-                  "and report it)", 1, (ctx.obj or {}).get("verbose", 0) > 0)
+        except BaseException as exc:  # noqa: BLE001 - every failure ends in one line
+            verbose = (ctx.obj or {}).get("verbose", 0) > 0    # set by the group's callback
+            signum = (_received_signal[0] if _received_signal else
+                      exc.signum if isinstance(exc, _Interrupted) else
+                      signal.SIGINT if isinstance(exc, KeyboardInterrupt) else None)
+            if signum is not None:
+                click.echo(f"envbake: interrupted by signal {int(signum)}; no output was left "
+                           "behind", err=True)
+                sys.exit(128 + int(signum))
+            if isinstance(exc, (InputError, UsageError)):
+                _fail(exc, 2, verbose)
+            if isinstance(exc, EnvbakeError):
+                _fail(exc, 1, verbose)
+            if isinstance(exc, BrokenPipeError):
+                # the reader went away (`envbake info x | head`): stop quietly, as SIGPIPE would
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+                sys.exit(141)
+            if isinstance(exc, OSError):
+                _fail(f"{exc.filename + ': ' if exc.filename else ''}{exc.strerror or exc}", 1,
+                      verbose)
+            if isinstance(exc, Exception):   # a bug: still one line, traceback with -v
+                _fail(f"internal error: {type(exc).__name__}: {exc} (run with -v for the "
+                      "traceback and report it)", 1, verbose)
+            raise
 
 
 def _fail(exc, status, verbose):
@@ -114,7 +122,8 @@ def cli(ctx, threads, quiet, verbose):
     ctx.obj.update(threads=threads, quiet=quiet, verbose=verbose)
     set_threads(threads)
     _configure_logging(quiet, verbose)
-    for sig in (signal.SIGTERM,):
+    _received_signal.clear()
+    for sig in (signal.SIGTERM, signal.SIGINT):
         try:
             signal.signal(sig, _on_signal)
         except ValueError:      # not the main thread (e.g. inside a test runner's thread)
