@@ -33,7 +33,7 @@ def envbake_exe():
 
 def make_inputs():
     from generate import city_latlong, sky_sun_latlong
-    from envbake.images import write_image
+    from envbake.io.images import write_image
     os.makedirs(INPUTS, exist_ok=True)
     made = {}
     for name, fn, width in [("sky1024", sky_sun_latlong, 1024), ("sky4096", sky_sun_latlong, 4096),
@@ -92,7 +92,8 @@ PHASES = r'''
 import json, sys, time
 t0 = time.perf_counter()
 import numpy, numba, OpenImageIO, envbake, envbake.cli.main
-from envbake import files, harmonics, lut, specular, baking
+from envbake.pipeline import inputs, outputs, baking
+from envbake.lighting import harmonics, lut, specular
 t_import = time.perf_counter() - t0
 from numba.core import event
 job, path, out = sys.argv[1], sys.argv[2], sys.argv[3]
@@ -110,12 +111,12 @@ def write(result):
     if job == "sh":
         open(out, "w").write(result.to_json())
     elif job == "lut":
-        files.write_lut(out, result)
+        outputs.write_lut(out, result)
     else:
-        files.write_cube(out, [[result]] if job == "irradiance" else [result])
+        outputs.write_cube(out, [[result]] if job == "irradiance" else [result])
 
 with event.install_recorder("numba:compile") as rec:
-    t = time.perf_counter(); env = files.load_environment(path) if path != "-" else None
+    t = time.perf_counter(); env = inputs.load_environment(path) if path != "-" else None
     t_read = time.perf_counter() - t
     t = time.perf_counter(); result = compute(env); first = time.perf_counter() - t
 t = time.perf_counter(); result = compute(env); warm = time.perf_counter() - t
@@ -145,8 +146,8 @@ def prefilter_accuracy(path, size=256, per_level=300, seed=0):
     import numpy as np
     import naive
     import envbake
-    from envbake.geometry import cube_directions
-    from envbake.specular import roughness_of_levels
+    from envbake.sphere.geometry import cube_directions
+    from envbake.lighting.specular import roughness_of_levels
     env = envbake.load_environment(path)
     chain = envbake.prefilter(env, size=size)
     w = env.luminance_weights()
@@ -258,7 +259,7 @@ def main():
     out()
     out("Throughput (compute phase only, warm):")
     out()
-    from envbake.specular import DEFAULT_SAMPLES, plan
+    from envbake.lighting.specular import DEFAULT_SAMPLES, plan
     for label in [k for k in throughput if k.startswith("sh")]:
         texels = 1024 * 512 if "1024" in label else 4096 * 2048
         out(f"- {label}: {texels / throughput[label] / 1e6:.1f} M texels/s (9 coefficients)")

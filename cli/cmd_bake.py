@@ -43,7 +43,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
       $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
     """
     import envbake
-    from envbake.specular import default_levels
+    from envbake.lighting.specular import default_levels
     n_levels = default_levels(size) if levels is None else levels
     bars = {}
 

@@ -27,6 +27,6 @@ def command(input, output, layout, size, format_, dds_header, sanitize, input_sp
     if layout is None:
         layout = "cube" if output.lower().endswith(".dds") else "latlong"
     env = load(input, sanitize, input_space, output_space)
-    from envbake.files import write_environment
+    from envbake.pipeline.outputs import write_environment
     write_environment(output, env, layout, size, format_, dds_header,
                       attributes={"envbake:source": input, "envbake:layout": layout})

@@ -17,7 +17,7 @@ def command(files, as_json):
     \b
       $ envbake info data_synthetic/sky_sun.hdr out/specular.dds --json
     """
-    from envbake.files import inspect_file
+    from envbake.pipeline.inspect import inspect_file
     infos = [inspect_file(f) for f in files]
     if as_json:
         click.echo(json.dumps(infos, indent=2))

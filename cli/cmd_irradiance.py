@@ -32,7 +32,7 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
     """
     import envbake
     from envbake.errors import UsageError
-    from envbake.files import write_cube
+    from envbake.pipeline.outputs import write_cube
     if sh_json and inputs:
         raise UsageError("give either input files or --sh, not both")
     if not sh_json and not inputs:

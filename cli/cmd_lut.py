@@ -27,6 +27,6 @@ def command(output, size, samples, multiscatter, cloth, format_, dds_header):
       $ envbake lut -o brdf_lut_ms.exr --multiscatter --cloth
     """
     import envbake
-    from envbake.files import write_lut
+    from envbake.pipeline.outputs import write_lut
     lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
     write_lut(output, lut, format_, dds_header, multiscatter=multiscatter)

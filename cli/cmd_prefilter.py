@@ -39,8 +39,8 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
       $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --format rgb9e5
     """
     import envbake
-    from envbake.files import write_cube
-    from envbake.specular import default_levels, roughness_of_levels
+    from envbake.pipeline.outputs import write_cube
+    from envbake.lighting.specular import default_levels, roughness_of_levels
     from .progress import level_progress
     levels = default_levels(size) if levels is None else levels
     cubes = []

@@ -22,8 +22,8 @@ def command(source, output, exposure, width, sanitize, input_space, output_space
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
       $ envbake preview data_synthetic/sky_sun.hdr -o sky.png --exposure -1
     """
-    from envbake.images import write_image
-    from envbake.preview import bake_in_memory, load_bake, preview_image
+    from envbake.io.images import write_image
+    from envbake.pipeline.preview import bake_in_memory, load_bake, preview_image
     if os.path.isdir(source) or source.lower().endswith(".json"):
         data = load_bake(source)
     else:

@@ -37,10 +37,10 @@ def command(input, output, bands, window, strength, format_, sanitize, input_spa
     if format_ == "json":
         text = coefficients.to_json()
     else:
-        from envbake.shader import irradiance_function
+        from envbake.lighting.shaders import irradiance_function
         text = irradiance_function(coefficients.irradiance, format_)
     if output is None:
         click.echo(text, nl=False)
     else:
-        from envbake.atomic import write_bytes
+        from envbake.io.atomic import write_bytes
         write_bytes(output, text.encode())

@@ -47,6 +47,6 @@ def environment_options(f):
 
 
 def load(path, sanitize, input_space, output_space):
-    from envbake.files import load_environment
+    from envbake.pipeline.inputs import load_environment
     return load_environment(path, sanitize=sanitize, input_space=input_space,
                             working_space=output_space)

@@ -16,9 +16,9 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from envbake.geometry import cube_directions, latlong_directions  # noqa: E402
-from envbake.images import write_image  # noqa: E402
-from envbake.layouts import layout_from_faces  # noqa: E402
+from envbake.sphere.geometry import cube_directions, latlong_directions  # noqa: E402
+from envbake.io.images import write_image  # noqa: E402
+from envbake.io.layouts import layout_from_faces  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SUN_DIRECTION = np.array([math.cos(math.radians(30)), math.sin(math.radians(30)), 0.0])

@@ -8,9 +8,9 @@ from ._version import __version__
 from .errors import EnvbakeError, InputError, OutputError, UsageError
 
 _LAZY = {
-    "load_environment": ("files", "load_environment"),
+    "load_environment": ("api", "load_environment"),
     "Environment": ("environment", "Environment"),
-    "write_cube": ("files", "write_cube"),
+    "write_cube": ("api", "write_cube"),
     "sh": ("api", "sh"),
     "irradiance": ("api", "irradiance"),
     "prefilter": ("api", "prefilter"),

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from envbake.geometry import latlong_directions
-from envbake.images import write_image
+from envbake.sphere.geometry import latlong_directions
+from envbake.io.images import write_image
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(REPO, "data_synthetic")

@@ -59,7 +59,7 @@ def spec_sh3(d):
 
 def latlong_texels(img):
     """(directions (N, 3), solid angles (N,), radiance (N, 3)) of every latlong texel."""
-    from envbake.geometry import latlong_directions, latlong_solid_angles
+    from envbake.sphere.geometry import latlong_directions, latlong_solid_angles
     h, w = img.shape[:2]
     d = latlong_directions(w, h).reshape(-1, 3)
     omega = np.repeat(latlong_solid_angles(w, h), w)
@@ -129,7 +129,7 @@ def ggx_d(NoH, alpha):
 
 def source_texels(kind, pixels):
     """(directions, solid angles, radiance) of every texel of a latlong or cube environment."""
-    from envbake.geometry import cube_directions, cube_solid_angles
+    from envbake.sphere.geometry import cube_directions, cube_solid_angles
     if kind == "latlong":
         return latlong_texels(pixels)
     n = pixels.shape[1]

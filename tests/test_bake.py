@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import envbake
-from envbake.dds import read_dds
-from envbake.images import read_image
+from envbake.io.dds import read_dds
+from envbake.io.images import read_image
 
 from conftest import DATA, REPO
 
@@ -121,7 +121,7 @@ def test_interrupted_bake_leaves_nothing(tmp_path, sig):
     src = tmp_path / "big.exr"
     sys.path.insert(0, DATA)
     from generate import sky_sun_latlong
-    from envbake.images import write_image
+    from envbake.io.images import write_image
     write_image(src, sky_sun_latlong(2048), "float")
     exe = _exe()
     p = subprocess.Popen([exe, "bake", str(src), "-o", str(out), "--size", "512", "--lut-samples", "65536"],

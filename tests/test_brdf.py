@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from envbake.brdf import d_charlie, d_ggx, fresnel_schlick_weight, v_neubelt, v_smith_ggx_correlated
+from envbake.lighting.brdf import d_charlie, d_ggx, fresnel_schlick_weight, v_neubelt, v_smith_ggx_correlated
 
 import naive
 

@@ -4,10 +4,10 @@ import json
 import numpy as np
 import pytest
 
-from envbake import geometry as g
-from envbake.files import load_environment
-from envbake.images import read_image
-from envbake.layouts import faces_from_layout
+from envbake.sphere import geometry as g
+from envbake.pipeline.inputs import load_environment
+from envbake.io.images import read_image
+from envbake.io.layouts import faces_from_layout
 
 from conftest import direction_coded
 
@@ -59,8 +59,8 @@ def test_cross_layouts_are_the_spec_ones(run, tmp_path, direction_latlong):
 
 
 def test_hcross_input_detected_and_exact(run, tmp_path):
-    from envbake.images import write_image
-    from envbake.layouts import layout_from_faces
+    from envbake.io.images import write_image
+    from envbake.io.layouts import layout_from_faces
     faces = direction_coded(g.cube_directions(16))
     path = tmp_path / "in_cross.exr"
     write_image(path, layout_from_faces(faces, "hcross"), "float")
@@ -71,7 +71,7 @@ def test_hcross_input_detected_and_exact(run, tmp_path):
 
 
 def test_six_face_files(tmp_path):
-    from envbake.images import write_image
+    from envbake.io.images import write_image
     faces = direction_coded(g.cube_directions(8))
     for f, short in enumerate(g.FACE_SHORT):
         write_image(tmp_path / f"sky_{short}.exr", faces[f], "float")
@@ -103,7 +103,7 @@ def test_info_json(run, tmp_path, direction_latlong):
 
 
 def test_colour_space_conversion_uses_colour_science(tmp_path, latlong_file):
-    from envbake.spaces import _colour
+    from envbake.lighting.colour import _colour
     colour = _colour()
     px = np.zeros((16, 32, 3), np.float32)
     px[...] = [0.2, 0.5, 0.8]
@@ -113,6 +113,6 @@ def test_colour_space_conversion_uses_colour_science(tmp_path, latlong_file):
                                  chromatic_adaptation_transform="Bradford")
     want = np.maximum(m @ np.array([0.2, 0.5, 0.8]), 0)
     np.testing.assert_allclose(env.pixels[0, 0], want, rtol=1e-5)
-    from envbake.spaces import luminance_weights
+    from envbake.lighting.colour import luminance_weights
     np.testing.assert_allclose(luminance_weights("ACEScg"),
                                colour.RGB_COLOURSPACES["ACEScg"].matrix_RGB_to_XYZ[1])

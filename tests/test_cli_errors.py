@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from envbake.images import write_image
+from envbake.io.images import write_image
 
 
 def _check_error(r, *needles, out=None, before=None):
@@ -83,7 +83,7 @@ def test_non_power_of_two_size(run, direction_latlong, existing):
 
 
 def test_unsupported_dds_format(run, tmp_path, existing):
-    from envbake import dds
+    from envbake.io import dds
     data = bytearray(dds.encode_dds([np.ones((6, 4, 4, 4), np.float32)], "rgba16f", cube=True))
     data[128:132] = (71).to_bytes(4, "little")
     p = tmp_path / "bc1.dds"

@@ -3,7 +3,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from envbake import dds
+from envbake.io import dds
 from envbake.errors import InputError, UsageError
 
 from conftest import nvddsinfo

@@ -3,8 +3,8 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
-from envbake.files import write_cube
-from envbake.images import read_image
+from envbake.pipeline.outputs import write_cube
+from envbake.io.images import read_image
 
 
 @pytest.mark.parametrize("fmt,dtype", [("rgba16f", np.float16), ("rgba32f", np.float32)])

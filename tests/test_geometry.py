@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from envbake import geometry as g
+from envbake.sphere import geometry as g
 
 import naive
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from envbake.lut import brdf_lut
+from envbake.lighting.lut import brdf_lut
 
 import naive
 
@@ -50,8 +50,8 @@ def test_deterministic_for_any_thread_count():
 
 @pytest.mark.parametrize("ext", ["exr", "dds", "png"])
 def test_lut_files_keep_the_axes(run, tmp_path, ext):
-    from envbake.dds import read_dds
-    from envbake.images import read_image
+    from envbake.io.dds import read_dds
+    from envbake.io.images import read_image
     out = tmp_path / f"lut.{ext}"
     r = run("lut", "-o", out, "--size", 16, "--samples", 256)
     assert r.exit_code == 0, r.stderr

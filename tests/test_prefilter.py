@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from envbake import geometry as g
+from envbake.sphere import geometry as g
 from envbake.environment import Environment
-from envbake.specular import (default_levels, normalisation, prefilter_environment,
+from envbake.lighting.specular import (default_levels, normalisation, prefilter_environment,
                               roughness_of_levels, sample_set)
 
 import naive
@@ -147,8 +147,8 @@ def test_deterministic_for_any_thread_count():
 
 
 def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
-    from envbake.dds import read_dds
-    from envbake.images import read_image
+    from envbake.io.dds import read_dds
+    from envbake.io.images import read_image
     src = f"{DATA}/sky_sun.hdr"
     out = tmp_path / "spec.dds"
     r = run("prefilter", src, "-o", out, "--size", 32, "--format", "rgba32f")
@@ -175,7 +175,7 @@ def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
 
 
 def test_prefilter_options_clamp_source_size_formats(run, tmp_path):
-    from envbake.dds import read_dds
+    from envbake.io.dds import read_dds
     src = f"{DATA}/sky_sun.hdr"
     base = tmp_path / "base.dds"
     assert run("prefilter", src, "-o", base, "--size", 16, "--format", "rgba32f").exit_code == 0

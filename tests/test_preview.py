@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from envbake import geometry as g
+from envbake.sphere import geometry as g
 from envbake.environment import Environment
-from envbake.preview import (DIELECTRIC_F0, GOLD_F0, bake_in_memory, render_spheres,
+from envbake.pipeline.preview import (DIELECTRIC_F0, GOLD_F0, bake_in_memory, render_spheres,
                              sphere_layout)
 
 from conftest import DATA, direction_coded
@@ -25,7 +25,7 @@ def _pixels_on_sphere(lay, row, col, count=40, seed=0):
 
 
 def _lut_at(lut, NoV, roughness):
-    from envbake.preview import _lut_lookup
+    from envbake.pipeline.preview import _lut_lookup
     return _lut_lookup(lut, NoV, roughness)
 
 
@@ -63,7 +63,7 @@ def test_mirror_metal_reflects_the_right_direction():
 
 
 def test_preview_command_writes_a_png_of_the_asked_width(run, tmp_path):
-    from envbake.images import read_image
+    from envbake.io.images import read_image
     out = tmp_path / "p.png"
     bake = tmp_path / "bake"
     assert run("bake", f"{DATA}/sky_sun.hdr", "-o", bake, "--size", "32", "--lut-size", "16",

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from envbake import geometry as g
-from envbake.resample import cube_pyramid, pad_pyramid, sample_cube, to_cube, to_latlong
+from envbake.sphere import geometry as g
+from envbake.sphere.resample import cube_pyramid, pad_pyramid, sample_cube, to_cube, to_latlong
 
 from conftest import direction_coded
 

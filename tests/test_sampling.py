@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from envbake.sampling import (fibonacci_lattice, ggx_half_vector_pdf, hammersley,
+from envbake.sphere.sampling import (fibonacci_lattice, ggx_half_vector_pdf, hammersley,
                               invert_ggx_half_vector, radical_inverse2, sample_ggx_half_vector,
                               sample_ggx_visible_normal, sample_uniform_hemisphere, smith_g1_ggx)
 

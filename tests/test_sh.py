@@ -5,8 +5,8 @@ import re
 import numpy as np
 import pytest
 
-from envbake import geometry as g
-from envbake import harmonics as sh
+from envbake.sphere import geometry as g
+from envbake.lighting import harmonics as sh
 
 import naive
 from conftest import direction_coded
@@ -157,7 +157,7 @@ def test_windows():
 
 
 def test_auto_window_makes_a_sun_sky_non_negative():
-    from envbake.files import load_environment
+    from envbake.pipeline.inputs import load_environment
     from conftest import DATA
     env = load_environment(f"{DATA}/sky_sun.hdr")
     c = sh.project(env.kind, env.pixels, 3)
@@ -224,7 +224,7 @@ def test_shader_function_evaluates_the_stored_irradiance(run, language):
 
 def test_irradiance_command_sh_and_exact(run, tmp_path):
     from conftest import DATA
-    from envbake.files import load_environment
+    from envbake.pipeline.inputs import load_environment
     n = g.cube_directions(16)
     want = 0.5 + (1.0 / 3.0) * n              # E/pi of 0.5 + 0.5 w
     for method in ("sh", "exact"):

@@ -6,7 +6,7 @@ import math
 
 from numba import njit
 
-from .config import NJIT
+from ..config import NJIT
 
 
 @njit(**NJIT)

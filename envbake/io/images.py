@@ -1,8 +1,7 @@
 """Image files through OpenImageIO: EXR (scanline, tiled cube env maps, multi-part), HDR, PNG.
 
 Reading returns float32 arrays (H, W, C); writing goes through a temporary file and a rename.
-No pixel is computed here except the EXR cube chain's non-cube tail (1x3, 1x1), which OpenEXR
-requires and which is a plain average of the level above.
+No pixel is computed here: writers take what they write, readers return what the file holds.
 """
 import os
 from dataclasses import dataclass, field
@@ -11,7 +10,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from .atomic import atomic_target
-from .errors import InputError, OutputError, UsageError
+from ..errors import InputError, OutputError, UsageError
 
 CUBE_TEXTUREFORMAT = "CubeFace Environment"   # OpenImageIO's name for envmap = cube
 
@@ -139,33 +138,12 @@ def write_image(path, pixels, pixel_type="half", attributes=None):
             raise OutputError(f"{path}: write failed: {out.geterror().strip()}")
 
 
-def exr_cube_chain(levels):
-    """The whole OpenEXR MIP chain of 1 x 6 face strips for cube levels [(6, n, n, C), ...]:
-    the given levels, then the roughest level halved (solid-angle mean) down to 1x1 faces,
-    then the non-cube tail 1x3 and 1x1 (averages of the strip above)."""
-    from .resample import _downsample_cube
-    strips = [np.ascontiguousarray(lv.reshape(6 * lv.shape[1], lv.shape[2], lv.shape[3]))
-              for lv in levels]
-    last = np.ascontiguousarray(levels[-1], np.float32)
-    while last.shape[1] > 1:
-        last = _downsample_cube(last)
-        strips.append(last.reshape(6 * last.shape[1], last.shape[2], last.shape[3]))
-    s = strips[-1]                                   # 6 x 1
-    s3 = 0.5 * (s[0::2] + s[1::2])                   # 3 x 1
-    strips.append(s3.astype(np.float32))
-    strips.append(s3.mean(axis=0, keepdims=True).astype(np.float32))
-    return strips
-
-
-def write_exr_cube(path, levels, pixel_type="half", attributes=None):
-    """Write one cube mip chain [(6, n, n, C) per level] as a tiled, MIP-mapped OpenEXR cube
-    env map; attribute 'envbake:levels' is the number of given (roughness) levels."""
+def write_exr_cube(path, chain, pixel_type="half", attributes=None):
+    """Write the whole MIP chain of 1 x 6 face strips [(6n, n, C), (3n, n/2, C), ..., (1, 1, C)]
+    as one tiled, MIP-mapped OpenEXR cube env map (envmap = cube)."""
     path = os.fspath(path)
-    chain = exr_cube_chain(levels)
-    n = levels[0].shape[1]
-    attrs = dict(attributes or {})
-    attrs["envbake:levels"] = len(levels)
-    spec = _spec(n, 6 * n, levels[0].shape[3], pixel_type, attrs)
+    n = chain[0].shape[1]
+    spec = _spec(n, 6 * n, chain[0].shape[2], pixel_type, attributes)
     spec.tile_width = spec.tile_height = min(64, n)
     spec.attribute("textureformat", CUBE_TEXTUREFORMAT)
     spec.attribute("compression", "zip")

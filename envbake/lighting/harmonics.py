@@ -20,9 +20,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .config import NJIT, NJIT_PARALLEL, SH_MAX_BANDS
-from .errors import UsageError
-from .geometry import cube_directions, cube_solid_angles, face_direction, latlong_direction
+from ..config import NJIT, NJIT_PARALLEL, SH_MAX_BANDS
+from ..errors import UsageError
+from ..sphere.geometry import cube_directions, cube_solid_angles, face_direction, latlong_direction
 
 BASIS_SENTENCE = ("real, orthonormal, no Condon-Shortley phase, ordered by band l then m = -l..l; "
                   "Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x, "
@@ -269,17 +269,17 @@ def _cosine_convolve(out_dirs, src_dirs, src_energy):
 def exact_irradiance(env_kind, pixels, size, source_size=64):
     """Irradiance cube (E/pi) by direct clamped-cosine convolution of the environment, after
     exact (energy-keeping) 2x2 reductions to at most `source_size` per face (or 4x width)."""
-    from .geometry import latlong_directions, latlong_solid_angles
-    from .resample import _downsample_cube, _downsample_latlong
+    from ..sphere.geometry import latlong_directions, latlong_solid_angles
+    from ..sphere.resample import downsample_cube, downsample_latlong
     img = np.ascontiguousarray(pixels, np.float32)
     if env_kind == "cube":
         while img.shape[1] > source_size and img.shape[1] % 2 == 0:
-            img = _downsample_cube(img)
+            img = downsample_cube(img)
         dirs = cube_directions(img.shape[1]).reshape(-1, 3)
         omega = np.broadcast_to(cube_solid_angles(img.shape[1]), img.shape[:3]).reshape(-1)
     else:
         while img.shape[1] > 4 * source_size and img.shape[1] % 2 == 0 and img.shape[0] % 2 == 0:
-            img = _downsample_latlong(img)
+            img = downsample_latlong(img)
         h, w = img.shape[:2]
         dirs = latlong_directions(w, h).reshape(-1, 3)
         omega = np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1)

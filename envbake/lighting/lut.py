@@ -23,9 +23,9 @@ import numpy as np
 from numba import njit, prange
 
 from .brdf import d_charlie, fresnel_schlick_weight, smith_correlated_term, v_neubelt
-from .config import LUT_SAMPLES, NJIT, NJIT_FAST, NJIT_PARALLEL
-from .errors import UsageError
-from .sampling import fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx
+from ..config import LUT_SAMPLES, NJIT, NJIT_FAST, NJIT_PARALLEL
+from ..errors import UsageError
+from ..sphere.sampling import fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx
 
 
 def half_disc_points(samples):

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .config import NJIT, NJIT_PARALLEL
+from ..config import NJIT, NJIT_PARALLEL
 from .geometry import (direction_to_face, direction_to_latlong, face_direction,
                        face_rect_solid_angle, latlong_direction)
 
@@ -149,7 +149,7 @@ def _pad_into(faces, out, offset):
 
 
 @njit(**NJIT_PARALLEL)
-def _downsample_cube(faces):
+def downsample_cube(faces):
     """Halve a cube (6, n, n, 3), each output texel the exact-solid-angle-weighted mean of its
     2x2 texels: energy is kept exactly."""
     n = faces.shape[1]
@@ -179,7 +179,7 @@ def _downsample_cube(faces):
 
 
 @njit(**NJIT_PARALLEL)
-def _downsample_latlong(img):
+def downsample_latlong(img):
     """Halve a latlong (H, W, 3): each output texel the solid-angle-weighted mean of its 2x2."""
     h, w = img.shape[0] // 2, img.shape[1] // 2
     H = img.shape[0]
@@ -272,7 +272,7 @@ def cube_pyramid(faces, min_size=1):
     """Mip chain of a power-of-two cube, halving down to `min_size`: list of (6, n, n, 3)."""
     levels = [np.ascontiguousarray(faces, np.float32)]
     while levels[-1].shape[1] > min_size and levels[-1].shape[1] % 2 == 0:
-        levels.append(_downsample_cube(levels[-1]))
+        levels.append(downsample_cube(levels[-1]))
     return levels
 
 
@@ -301,12 +301,12 @@ def _reduce(env_kind, pixels, dst_texel_angle):
             n = pixels.shape[1]
             if n % 2 or dst_texel_angle / _cube_texel_angle(n) <= MAX_RATIO:
                 return pixels
-            pixels = _downsample_cube(np.ascontiguousarray(pixels, np.float32))
+            pixels = downsample_cube(np.ascontiguousarray(pixels, np.float32))
         else:
             h, w = pixels.shape[:2]
             if h % 2 or w % 2 or dst_texel_angle / (2 * math.pi / w) <= MAX_RATIO:
                 return pixels
-            pixels = _downsample_latlong(np.ascontiguousarray(pixels, np.float32))
+            pixels = downsample_latlong(np.ascontiguousarray(pixels, np.float32))
 
 
 def _cube_texel_angle(n):

@@ -6,7 +6,7 @@ below +Z, and -Z below -Y rotated by 180 degrees. Strips 6:1 and 1:6 hold the fa
 """
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 # aspect (width, height) in face units -> layout name
 ASPECTS = {(2, 1): "latlong", (4, 3): "hcross", (3, 4): "vcross", (6, 1): "hstrip", (1, 6): "vstrip"}

@@ -40,12 +40,12 @@ import numpy as np
 from numba import njit, prange
 
 from .brdf import d_ggx
-from .config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
-from .errors import UsageError
-from .geometry import (cube_directions, cube_solid_angles, directions_to_face, face_direction,
+from ..config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
+from ..errors import UsageError
+from ..sphere.geometry import (cube_directions, cube_solid_angles, directions_to_face, face_direction,
                        latlong_solid_angles)
-from .resample import cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
-from .sampling import hammersley, sample_ggx_half_vector
+from ..sphere.resample import cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
+from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
 HOT_RATIO = 64.0        # texels brighter than this times the mean luminance are points
 MAX_HOT = 1 << 14       # at most this many hot texels (the threshold rises past it)
@@ -113,7 +113,7 @@ def _texel_points(kind, shape, index, sub=1):
         d = np.stack(np.broadcast_arrays(np.sin(theta) * np.sin(phi), np.cos(theta),
                                          -np.sin(theta) * np.cos(phi)), -1)
         return d.reshape(-1, 3), latlong_solid_angles(w, h)[row]
-    from .geometry import FACE_BASIS
+    from ..sphere.geometry import FACE_BASIS
     n = shape[1]
     face, rest = np.divmod(index, n * n)
     row, col = np.divmod(rest, n)
@@ -174,9 +174,9 @@ def splat_points(dirs, energy, n):
 
 def reduce_cube(faces, size):
     """Exact 2x2 reductions of a power-of-two cube down to face `size`."""
-    from .resample import _downsample_cube
+    from ..sphere.resample import downsample_cube
     while faces.shape[1] > size:
-        faces = _downsample_cube(np.ascontiguousarray(faces, np.float32))
+        faces = downsample_cube(np.ascontiguousarray(faces, np.float32))
     return faces
 
 

@@ -12,11 +12,17 @@ import os
 
 import numpy as np
 
-from . import harmonics, spaces
-from ._version import __version__
-from .atomic import write_bytes
-from .config import IRRADIANCE_SIZE, LUT_SAMPLES, LUT_SIZE, SH_BANDS, SPECULAR_SIZE
-from .errors import UsageError
+from .._version import __version__
+from ..config import IRRADIANCE_SIZE, LUT_SAMPLES, LUT_SIZE, SH_BANDS, SPECULAR_SIZE
+from ..errors import UsageError
+from ..io import sh_json
+from ..io.atomic import write_bytes
+from ..lighting import colour, harmonics
+from ..lighting.specular import (DEFAULT_SAMPLES, default_levels, default_source_size,
+                                 roughness_of_levels)
+from .inputs import load_environment
+from .jobs import brdf_lut, irradiance, prefilter, sh
+from .outputs import exr_pixel_type, write_cube, write_lut
 
 CONVENTIONS = {
     "world": "right-handed, +Y up; directions are unit vectors (x, y, z)",
@@ -60,9 +66,6 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, progress=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
-    from .api import brdf_lut, irradiance, prefilter, sh
-    from .files import load_environment, write_cube, write_lut
-    from .specular import default_levels, default_source_size, roughness_of_levels
     if format not in ("dds", "exr"):
         raise UsageError(f"--format {format!r}: bake writes dds or exr")
     if not inputs:
@@ -89,11 +92,9 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         del env
     lut = brdf_lut(size=lut_size, samples=lut_samples, multiscatter=multiscatter, cloth=cloth)
 
-    colour_space = spaces.canonical_name(output_space)
+    colour_space = colour.canonical_name(output_space)
     sh_docs = [c.to_dict() for c in coefficients]
-    sh_text = (coefficients[0].to_json() if len(coefficients) == 1 else
-               "[\n" + ",\n".join(c.to_json().rstrip() for c in coefficients) + "\n]\n")
-    write_bytes(os.path.join(out_dir, "sh.json"), sh_text.encode())
+    write_bytes(os.path.join(out_dir, "sh.json"), sh_json.encode_many(sh_docs).encode())
 
     roughness = roughness_of_levels(levels)
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
@@ -106,14 +107,13 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     lut_name = "brdf_lut" + ext
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
 
-    from .files import exr_pixel_type
     pixel_format = cube_format if format == "dds" else exr_pixel_type(cube_format)
     lut_pixel = ((lut_format if lut.shape[2] == 2 else lut_format.replace("rg", "rgba"))
                  if format == "dds" else "float")
     manifest = {
         "envbake": __version__,
         "conventions": CONVENTIONS,
-        "colour_space": colour_space + (" (linear)" if colour_space == spaces.DEFAULT else ""),
+        "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),
         "sources": sources,
         "array_order": [s["path"] for s in sources],
         "outputs": [
@@ -133,7 +133,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
              "pixel_format": pixel_format, "face_size": size, "cubes": len(inputs),
              "levels": [{"level": i, "face_size": max(1, size >> i), "roughness": r, "alpha": r * r}
                         for i, r in enumerate(roughness)],
-             "samples": samples if samples is not None else _default_samples(),
+             "samples": samples if samples is not None else DEFAULT_SAMPLES,
              "source_size": source_sizes if len(source_sizes) > 1 else source_sizes[0],
              "clamp": clamp, "colour_space": colour_space},
             {"file": lut_name, "kind": "brdf_lut", "container": format, "pixel_format": lut_pixel,
@@ -146,11 +146,6 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
     return manifest
-
-
-def _default_samples():
-    from .specular import DEFAULT_SAMPLES
-    return DEFAULT_SAMPLES
 
 
 def _json_default(value):

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .config import NJIT, NJIT_PARALLEL
-from .errors import InputError
-from .harmonics import normalisation, sh_eval
-from .resample import bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_latlong
+from ..config import NJIT, NJIT_PARALLEL
+from ..errors import InputError
+from ..lighting.harmonics import normalisation, sh_eval
+from ..sphere.resample import bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_latlong
 
 GOLD_F0 = (1.0, 0.782, 0.344)
 DIELECTRIC_F0 = (0.04, 0.04, 0.04)
@@ -47,10 +47,10 @@ class BakeData:
 
 def _read_cube_levels(path):
     if path.lower().endswith(".dds"):
-        from .dds import read_dds
+        from ..io.dds import read_dds
         d = read_dds(path)
         return [np.ascontiguousarray(lv[:6, ..., :3]) for lv in d.levels]
-    from .images import read_image
+    from ..io.images import read_image
     img = read_image(path, all_levels=True)
     count = int(img.attributes.get("envbake:levels", len(img.mips[0])))
     return [np.ascontiguousarray(lv[..., :3].reshape(6, lv.shape[1], lv.shape[1], 3))
@@ -59,9 +59,9 @@ def _read_cube_levels(path):
 
 def _read_lut(path):
     if path.lower().endswith(".dds"):
-        from .dds import read_dds
+        from ..io.dds import read_dds
         return read_dds(path).levels[0][0]
-    from .images import read_image
+    from ..io.images import read_image
     return read_image(path).pixels
 
 
@@ -99,8 +99,8 @@ def load_bake(path):
 
 def bake_in_memory(env):
     """BakeData of an environment with the default settings, without writing files."""
-    from .api import brdf_lut, prefilter, sh
-    from .specular import DEFAULT_SAMPLES
+    from .jobs import brdf_lut, prefilter, sh
+    from ..lighting.specular import DEFAULT_SAMPLES
     c = sh(env)
     chain = prefilter(env)
     lut = brdf_lut()

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .config import NJIT
+from ..config import NJIT
 
 FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 FACE_SHORT = ("px", "nx", "py", "ny", "pz", "nz")

@@ -5,7 +5,7 @@ import warnings
 
 import numpy as np
 
-from .errors import UsageError
+from ..errors import UsageError
 
 DEFAULT = "sRGB"       # linear sRGB / Rec.709 primaries, D65: the working space unless told
 # Rec.709 luminance, the Y row of its RGB -> XYZ matrix (IEC 61966-2-1)

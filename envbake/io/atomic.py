@@ -3,7 +3,7 @@ import contextlib
 import os
 import tempfile
 
-from .errors import OutputError
+from ..errors import OutputError
 
 
 @contextlib.contextmanager

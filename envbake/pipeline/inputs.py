@@ -1,0 +1,108 @@
+"""Environments in: which file holds what, checked to make sense as an environment.
+
+Decoding lives in io/ (images.py through OpenImageIO, dds.py); this module dispatches on the
+file, cuts crosses and strips into faces, refuses or repairs bad texels and converts colour.
+"""
+import logging
+import os
+
+import numpy as np
+
+from ..environment import Environment
+from ..errors import InputError
+from ..io import dds, images, layouts
+from ..lighting import colour
+from ..sphere.geometry import FACE_SHORT
+
+log = logging.getLogger("envbake")
+
+
+def extension(path):
+    return os.path.splitext(os.fspath(path))[1].lower()
+
+
+def as_rgb(pixels):
+    """Keep R, G, B of (..., C) texels: alpha dropped, one channel repeated, two padded."""
+    c = pixels.shape[-1]
+    if c >= 3:
+        return np.ascontiguousarray(pixels[..., :3], np.float32)
+    if c == 1:
+        return np.ascontiguousarray(np.repeat(pixels, 3, axis=-1), np.float32)
+    return np.ascontiguousarray(
+        np.concatenate([pixels, np.zeros(pixels.shape[:-1] + (1,), pixels.dtype)], -1), np.float32)
+
+
+def texel_counts(pixels):
+    """Counts of NaN, +-Inf and negative texel values."""
+    return (int(np.isnan(pixels).sum()), int(np.isinf(pixels).sum()),
+            int((pixels < 0).sum()))
+
+
+def sanitize_pixels(pixels, source, sanitize=False):
+    """Refuse NaN/Inf (or with `sanitize`, replace them and negatives with 0, and say how many);
+    clamp stray negatives to 0 with a warning, as radiance cannot be negative."""
+    nan, inf, neg = texel_counts(pixels)
+    if (nan or inf) and not sanitize:
+        raise InputError(f"{source}: {nan} NaN and {inf} Inf texel values; fix the file or "
+                         "pass --sanitize to replace them (and negative values) with 0")
+    if nan or inf or neg:
+        pixels = np.where(np.isfinite(pixels) & (pixels > 0), pixels, 0).astype(np.float32)
+        if sanitize:
+            log.warning("%s: replaced %d NaN, %d Inf and %d negative texel values with 0",
+                        source, nan, inf, neg)
+        else:
+            log.warning("%s: clamped %d negative texel values to 0 (radiance cannot be negative)",
+                        source, neg)
+    return pixels
+
+
+def _environment_from_image(img, source):
+    """An environment from one 2D image: a latlong, cross or strip by its aspect ratio."""
+    h, w = img.shape[:2]
+    layout = layouts.detect_layout(w, h, source)
+    if layout == "latlong":
+        return "latlong", img, layout
+    return "cube", layouts.faces_from_layout(img, layout), layout
+
+
+def read_raw(path):
+    """(kind, pixels, layout) of any supported environment file, without validation."""
+    path = os.fspath(path)
+    if "{face}" in path:
+        faces = []
+        for short in FACE_SHORT:
+            name = path.replace("{face}", short)
+            img = images.read_image(name).pixels
+            if img.shape[0] != img.shape[1] or (faces and img.shape[:2] != faces[0].shape[:2]):
+                raise InputError(f"{name}: face is {img.shape[1]}x{img.shape[0]}; all six faces "
+                                 "must be square and of one size")
+            faces.append(as_rgb(img))
+        return "cube", np.stack(faces), "faces"
+    if extension(path) == ".dds":
+        d = dds.read_dds(path)
+        if d.cube:
+            return "cube", as_rgb(d.levels[0][:6]), "dds-cube"
+        return _environment_from_image(as_rgb(d.levels[0][0]), path)
+    img = images.read_image(path)
+    pixels = as_rgb(img.pixels)
+    if img.cube_env:
+        n = pixels.shape[1]
+        if pixels.shape[0] != 6 * n:
+            raise InputError(f"{path}: an OpenEXR cube env map must be a 1x6 strip of faces, "
+                             f"not {pixels.shape[1]}x{pixels.shape[0]}")
+        return "cube", pixels.reshape(6, n, n, 3), "exr-cube"
+    return _environment_from_image(pixels, path)
+
+
+def load_environment(path, sanitize=False, input_space=None, working_space=None):
+    """Read an environment map: latlong .exr/.hdr, a cross or strip image, an OpenEXR cube env
+    map, a DDS cube map or 2D texture, or six face files given as a pattern with '{face}'
+    (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB)."""
+    kind, pixels, layout = read_raw(path)
+    pixels = sanitize_pixels(pixels, os.fspath(path), sanitize)
+    pixels = colour.convert(pixels, input_space, working_space)
+    if input_space is not None or working_space is not None:
+        pixels = np.maximum(pixels, 0)       # out-of-gamut colours have no negative radiance
+    return Environment(kind=kind, pixels=np.ascontiguousarray(pixels, np.float32),
+                       source=os.fspath(path), layout=layout,
+                       colour_space=colour.canonical_name(working_space))

@@ -1,0 +1,71 @@
+"""What `envbake info` reports about a file: container, layout, format, levels, statistics."""
+import os
+
+import numpy as np
+
+from ..errors import InputError
+from ..io import dds, images, layouts
+from .inputs import extension, read_raw
+
+
+def statistics(arr):
+    """Per-channel min/max/mean over finite values, and NaN/Inf/negative counts."""
+    flat = arr.reshape(-1, arr.shape[-1]).astype(np.float64)
+    finite = np.isfinite(flat)
+    channels = []
+    for c in range(flat.shape[1]):
+        v = flat[finite[:, c], c]
+        channels.append({
+            "min": float(v.min()) if v.size else None,
+            "max": float(v.max()) if v.size else None,
+            "mean": float(v.mean()) if v.size else None,
+        })
+    return {"channels": channels, "nan": int(np.isnan(flat).sum()),
+            "inf": int(np.isinf(flat).sum()), "negative": int((flat < 0).sum())}
+
+
+def inspect_file(path):
+    """What `envbake info` reports about one file, as a dict."""
+    path = os.fspath(path)
+    info = {"file": path}
+    if extension(path) == ".dds" and "{face}" not in path:
+        d = dds.read_dds(path)
+        info.update(container="dds", format=d.format,
+                    header="legacy" if d.legacy_header else "dx10",
+                    layout="cube" if d.cube else "2d", width=d.width, height=d.height,
+                    levels=len(d.levels), array_size=d.array_size,
+                    level_sizes=[[lv.shape[2], lv.shape[1]] for lv in d.levels])
+        info.update(statistics(d.levels[0]))
+        if not d.cube and d.array_size == 1:
+            try:
+                info["environment_layout"] = layouts.detect_layout(d.width, d.height, path)
+            except InputError:
+                pass
+        return info
+    if "{face}" in path:
+        kind, pixels, layout = read_raw(path)
+        info.update(container="faces", format="float", layout=layout, width=pixels.shape[2],
+                    height=pixels.shape[1], levels=1)
+        info.update(statistics(pixels))
+        return info
+    img = images.read_image(path, all_levels=True)
+    top = img.pixels
+    info.update(container=img.format, format=img.pixel_type, channels=list(img.channels),
+                width=top.shape[1], height=top.shape[0], parts=len(img.mips),
+                levels=len(img.mips[0]),
+                level_sizes=[[lv.shape[1], lv.shape[0]] for lv in img.mips[0]])
+    if img.cube_env:
+        info["layout"] = "exr-cube"
+        if "envbake:levels" in img.attributes:
+            info["roughness_levels"] = int(img.attributes["envbake:levels"])
+    else:
+        try:
+            info["layout"] = layouts.detect_layout(top.shape[1], top.shape[0], path)
+        except InputError:
+            info["layout"] = "image"
+    info.update(statistics(np.concatenate([m[0].reshape(-1, top.shape[-1]) for m in img.mips])))
+    envbake_attrs = {k: v for k, v in img.attributes.items() if k.startswith("envbake:")}
+    if envbake_attrs:
+        info["envbake"] = {k: (list(v) if isinstance(v, tuple) else v)
+                           for k, v in envbake_attrs.items()}
+    return info

@@ -1,0 +1,96 @@
+"""The single jobs of the Python API and the commands: SH, irradiance, prefilter, LUT.
+
+Each takes an Environment (or a path, loaded with the defaults), checks its options, calls the
+kernels of lighting/ and returns arrays; nothing here writes a file.
+"""
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._version import __version__
+from ..config import IRRADIANCE_SIZE, SH_BANDS
+from ..environment import Environment
+from ..errors import UsageError
+from ..io import sh_json
+from ..lighting import harmonics
+
+
+def set_threads(threads):
+    """Cap the worker threads of envbake's kernels (numba); results do not depend on it."""
+    import numba
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+
+
+def environment(env):
+    """An Environment as given, or loaded from a path with the defaults."""
+    if isinstance(env, Environment):
+        return env
+    from .inputs import load_environment
+    return load_environment(env)
+
+
+@dataclass
+class SHCoefficients:
+    """radiance: unwindowed L_lm (bands^2, 3); irradiance: (A_l/pi) w_l L_lm, which evaluates
+    to the stored irradiance E/pi; window: what was applied."""
+    bands: int
+    radiance: np.ndarray
+    irradiance: np.ndarray
+    window: dict
+    source: str = "<memory>"
+
+    def to_dict(self):
+        return {"envbake": __version__, "source": self.source, "bands": self.bands,
+                "basis": harmonics.BASIS_SENTENCE, "window": self.window,
+                "radiance": self.radiance.tolist(), "irradiance": self.irradiance.tolist()}
+
+    def to_json(self):
+        """The SH JSON of SPEC.md, one [r, g, b] row per line (repr floats: exact round trip)."""
+        return sh_json.encode(self.to_dict())
+
+    @classmethod
+    def from_json(cls, path):
+        return cls(*sh_json.read(os.fspath(path)))
+
+
+def sh(env, bands=SH_BANDS, window="auto", strength=None):
+    """SH coefficients of an environment (Environment or path)."""
+    env = environment(env)
+    radiance = harmonics.project(env.kind, env.pixels, bands)
+    win = harmonics.resolve_window(radiance, window, strength)
+    return SHCoefficients(bands, radiance, harmonics.irradiance_coefficients(radiance, win), win,
+                          env.source)
+
+
+def irradiance(env=None, size=IRRADIANCE_SIZE, method="sh", window="auto", strength=None,
+               coefficients=None, bands=SH_BANDS):
+    """Irradiance cube map E/pi, (6, size, size, 3). method 'sh' evaluates the (windowed) SH,
+    from `coefficients` when given; 'exact' convolves the environment with the clamped cosine."""
+    if method == "exact":
+        if env is None:
+            raise UsageError("--method exact needs the environment, not only SH coefficients")
+        env = environment(env)
+        return harmonics.exact_irradiance(env.kind, env.pixels, size)
+    if method != "sh":
+        raise UsageError(f"--method {method!r} is not one of sh, exact")
+    if coefficients is None:
+        if env is None:
+            raise UsageError("irradiance needs an environment or SH coefficients")
+        coefficients = sh(env, bands, window, strength)
+    return harmonics.evaluate_cube(coefficients.irradiance, size)
+
+
+def prefilter(env, size=256, levels=None, samples=None, source_size=None, clamp=None,
+              progress=None):
+    """The GGX-prefiltered specular mip chain: a list of (6, n, n, 3), level i of L holding
+    perceptual roughness i/(L-1)."""
+    from ..lighting.specular import prefilter_environment
+    return prefilter_environment(environment(env), size=size, levels=levels, samples=samples,
+                                 source_size=source_size, clamp=clamp, progress=progress)
+
+
+def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
+    """The split-sum BRDF LUT, (size, size, C): column NoV, row perceptual roughness."""
+    from ..lighting.lut import brdf_lut as lut
+    return lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)

@@ -1,0 +1,117 @@
+"""Cube maps, LUTs and images out, the container chosen by the file's extension.
+
+Encoding lives in io/; this module picks the container, checks that the pixel format fits
+what is written, and computes the one thing a container needs that is not a roughness level:
+the tail of an OpenEXR cube's MIP chain, which OpenEXR requires down to 1 x 1.
+"""
+import numpy as np
+
+from ..errors import UsageError
+from ..io import dds, images, layouts
+from ..io.atomic import write_bytes
+from ..sphere.resample import downsample_cube
+from .inputs import extension
+
+
+def exr_pixel_type(format):
+    if format in ("rgba32f", "float", "rg32f"):
+        return "float"
+    if format in ("rgba16f", "half", "rg16f"):
+        return "half"
+    raise UsageError(f"--format {format} is a DDS format; OpenEXR holds rgba16f (half) or rgba32f (float)")
+
+
+def exr_cube_chain(levels):
+    """The whole OpenEXR MIP chain of 1 x 6 face strips for cube levels [(6, n, n, C), ...]:
+    the given levels, then the roughest level halved (solid-angle mean) down to 1x1 faces,
+    then the non-cube tail 1x3 and 1x1 (averages of the strip above)."""
+    strips = [np.ascontiguousarray(lv.reshape(6 * lv.shape[1], lv.shape[2], lv.shape[3]))
+              for lv in levels]
+    last = np.ascontiguousarray(levels[-1], np.float32)
+    while last.shape[1] > 1:
+        last = downsample_cube(last)
+        strips.append(last.reshape(6 * last.shape[1], last.shape[2], last.shape[3]))
+    s = strips[-1]                                   # 6 x 1
+    s3 = 0.5 * (s[0::2] + s[1::2])                   # 3 x 1
+    strips.append(s3.astype(np.float32))
+    strips.append(s3.mean(axis=0, keepdims=True).astype(np.float32))
+    return strips
+
+
+def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None,
+               part_attributes=None):
+    """Write cube mip chains (a list of cubes, each a list of (6, n, n, C) levels) to one .dds
+    (a cube map, or a cube-map array for several) or .exr (OpenEXR cube env map, one part per
+    cube). format: a DDS format, or for EXR 'half'/'float' (rgba16f -> half, rgba32f -> float)."""
+    ext = extension(path)
+    if ext == ".dds":
+        if format not in dds.WRITABLE_CUBE:
+            raise UsageError(f"--format {format} cannot hold a cube map; use one of "
+                             f"{', '.join(dds.WRITABLE_CUBE)}")
+        levels = [np.concatenate([c[m] for c in cubes]) for m in range(len(cubes[0]))]
+        write_bytes(path, dds.encode_dds(levels, format, cube=True, legacy=(dds_header == "legacy")))
+    elif ext == ".exr" and len(cubes) == 1:
+        attrs = dict(attributes or {}, **(part_attributes or [{}])[0])
+        attrs["envbake:levels"] = len(cubes[0])
+        images.write_exr_cube(path, exr_cube_chain(cubes[0]), exr_pixel_type(format), attrs)
+    elif ext == ".exr":
+        # an array: one part per cube (OpenImageIO cannot write MIP levels into parts)
+        from ..io.exr_multipart import encode_multipart_cubes
+        parts = [dict(attributes or {}, **((part_attributes or [{}] * len(cubes))[k]),
+                      **{"envbake:levels": len(c), "name": f"cube{k}"}) for k, c in enumerate(cubes)]
+        write_bytes(path, encode_multipart_cubes([exr_cube_chain(c) for c in cubes],
+                                                 exr_pixel_type(format), parts))
+    else:
+        raise UsageError(f"{path}: a cube map is written as .dds or .exr, not {ext or 'no extension'}")
+
+
+def write_environment(path, env, layout, size, format="rgba16f", dds_header="dx10",
+                      attributes=None):
+    """Reproject `env` and write it in `layout` (cube, latlong, hcross, vcross, hstrip, vstrip).
+    size: face size for cube layouts, width for latlong (None: keep the source resolution)."""
+    if layout == "latlong":
+        width = size or (env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1])
+        return write_flat(path, env.latlong(width), format, dds_header, attributes)
+    n = size or (env.pixels.shape[1] if env.kind == "cube" else max(1, env.pixels.shape[1] // 4))
+    faces = env.cube(n)
+    if layout == "cube":
+        return write_cube(path, [[faces]], format, dds_header, attributes)
+    if layout not in layouts.CUBE_LAYOUTS:
+        raise UsageError(f"unknown layout {layout!r}; use cube, latlong, "
+                         f"{', '.join(layouts.CUBE_LAYOUTS)}")
+    return write_flat(path, layouts.layout_from_faces(faces, layout), format, dds_header, attributes)
+
+
+def write_flat(path, img, format, dds_header, attributes):
+    """One 2D image as a DDS texture or an EXR/HDR/PNG file."""
+    ext = extension(path)
+    if ext == ".dds":
+        return write_bytes(path, dds.encode_dds([img[None]], format, cube=False,
+                                                legacy=(dds_header == "legacy")))
+    return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
+                              attributes)
+
+
+def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
+    """Write a BRDF LUT (N, N, 2 or 3): .exr float32, .dds rg16f/rg32f (rgba with a third
+    channel), .png 16-bit RGB (B = 0 without the cloth term; values clamp to [0, 1])."""
+    ext = extension(path)
+    layout = "R = bias, G = scale + bias" if multiscatter else "R = scale, G = bias"
+    attributes = {"envbake:kind": "split-sum BRDF LUT", "envbake:channels": layout
+                  + (", B = Charlie sheen DFG" if lut.shape[2] == 3 else ""),
+                  "envbake:axes": "column = NoV (c+.5)/N, row 0 first = roughness (r+.5)/N, alpha = roughness^2"}
+    if ext == ".dds":
+        if lut.shape[2] == 3:
+            format = {"rg16f": "rgba16f", "rg32f": "rgba32f"}.get(format, format)
+        elif format not in dds.WRITABLE_LUT:
+            raise UsageError(f"--format {format} is not a LUT format; use rg16f or rg32f")
+        write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
+                                         legacy=(dds_header == "legacy")))
+    elif ext == ".exr":
+        images.write_image(path, lut, "float", attributes)
+    elif ext == ".png":
+        rgb = np.zeros(lut.shape[:2] + (3,), np.float32)
+        rgb[..., :lut.shape[2]] = lut
+        images.write_image(path, np.clip(rgb, 0, 1), "uint16")
+    else:
+        raise UsageError(f"{path}: a LUT is written as .exr, .dds or .png, not {ext or 'no extension'}")
