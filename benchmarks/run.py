@@ -1,5 +1,6 @@
-"""Measure envbake: `python benchmarks/run.py [--quick]` (from the repository root, with envbake
-installed). Prints a markdown report and writes it to benchmarks/results.md.
+"""Measure envbake: `python benchmarks/run.py [--quick] [--output FILE]`, from any directory,
+with envbake installed (`pip install .`). Prints a markdown report and writes it to
+benchmarks/results.md (or FILE).
 
 For each command it runs the installed `envbake` as a whole process (median of 3 runs, warm
 numba cache) and records wall time, CPU time and peak RSS; then, inside one process, the split
@@ -31,13 +32,15 @@ def envbake_exe():
     return exe if os.path.exists(exe) else shutil.which("envbake")
 
 
-def make_inputs():
+def make_inputs(widths=(1024, 4096)):
     from generate import city_latlong, sky_sun_latlong
     from envbake.io.images import write_image
     os.makedirs(INPUTS, exist_ok=True)
     made = {}
-    for name, fn, width in [("sky1024", sky_sun_latlong, 1024), ("sky4096", sky_sun_latlong, 4096),
-                            ("city1024", city_latlong, 1024)]:
+    small, large = widths
+    for name, fn, width in [(f"sky{small}", sky_sun_latlong, small),
+                            (f"sky{large}", sky_sun_latlong, large),
+                            (f"city{small}", city_latlong, small)]:
         path = os.path.join(INPUTS, f"{name}.exr")
         if not os.path.exists(path):
             write_image(path, fn(width), "float")
@@ -135,8 +138,10 @@ print(json.dumps({"import": t_import, "read": t_read, "first": first, "compute":
 
 
 def phases(job, path, out, env=None):
+    # run outside the checkout: `python -c` puts the working directory first on sys.path, and
+    # the checkout's envbake/ source folder would shadow the installed package
     r = subprocess.run([sys.executable, "-c", PHASES, job, path, out], capture_output=True,
-                       text=True, env=env)
+                       text=True, env=env, cwd=tempfile.gettempdir())
     if r.returncode:
         raise RuntimeError(r.stderr)
     return json.loads(r.stdout.strip().splitlines()[-1])
@@ -184,9 +189,16 @@ def machine():
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="1 run each, no 4096 input, no accuracy")
+    ap.add_argument("--smoke", action="store_true",
+                    help="the tests' run: --quick with tiny sizes and no cold start")
+    ap.add_argument("--output", default=os.path.join(HERE, "results.md"),
+                    help="where the report goes (default benchmarks/results.md)")
     args = ap.parse_args()
+    args.quick = args.quick or args.smoke
     repeats = 1 if args.quick else 3
     exe = envbake_exe()
+    if args.smoke:
+        return smoke(exe, args.output)
     inputs = make_inputs()
     tmp = tempfile.mkdtemp(prefix="envbake-bench-")
     sky, sky4k, city = inputs["sky1024"], inputs["sky4096"], inputs["city1024"]
@@ -289,7 +301,28 @@ def main():
             out(f"| {name} | " + " | ".join(f"{mean * 100:.2f}% / {p99 * 100:.1f}%"
                                            for _, _, mean, p99 in rows) + " |")
     shutil.rmtree(tmp, ignore_errors=True)
-    with open(os.path.join(HERE, "results.md"), "w") as f:
+    with open(args.output, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def smoke(exe, output):
+    """Every measuring code path on tiny inputs, for the test that the benchmarks run as
+    installed: whole processes, the phase split, the accuracy against the brute force."""
+    inputs = make_inputs((64, 128))
+    tmp = tempfile.mkdtemp(prefix="envbake-bench-")
+    lines = []
+    for label, argv, job in [
+            ("sh 64x32", [exe, "sh", inputs["sky64"], "-o", os.path.join(tmp, "sh.json")], "sh"),
+            ("prefilter 256/6 64x32", [exe, "prefilter", inputs["sky64"], "-o",
+                                       os.path.join(tmp, "s.dds")], "prefilter:256")]:
+        wall, cpu, rss = whole_process(argv, 1)
+        ph = phases(job, inputs["sky64"], os.path.join(tmp, "phase" + os.path.splitext(argv[-1])[1]))
+        lines.append(f"| {label} | {wall:.2f} | {cpu:.2f} | {rss:.0f} | {ph['compute']:.2f} |")
+    rows = prefilter_accuracy(inputs["city64"], size=32, per_level=10)
+    lines.append("accuracy " + " ".join(f"{mean:.4f}" for _, _, mean, _ in rows))
+    shutil.rmtree(tmp, ignore_errors=True)
+    print("\n".join(lines))
+    with open(output, "w") as f:
         f.write("\n".join(lines) + "\n")
 
 

@@ -34,6 +34,19 @@ def _on_signal(signum, frame):
     raise _Interrupted(signum)
 
 
+_default_unraisablehook = sys.unraisablehook
+
+
+def _unraisable(unraisable):
+    """Python reports an exception raised inside a ctypes callback (LLVM calling back into
+    numba while it compiles) as "Exception ignored in ..." with a traceback, and carries on.
+    Our own interruption is not news there: the signal is recorded and the run ends with
+    envbake's one line. Anything else goes to Python's default report."""
+    if isinstance(unraisable.exc_value, (_Interrupted, KeyboardInterrupt)):
+        return
+    _default_unraisablehook(unraisable)
+
+
 class EnvbakeGroup(click.Group):
     """Runs a command and turns envbake errors into one line on stderr and an exit status."""
 
@@ -123,6 +136,7 @@ def cli(ctx, threads, quiet, verbose):
     set_threads(threads)
     _configure_logging(quiet, verbose)
     _received_signal.clear()
+    sys.unraisablehook = _unraisable
     for sig in (signal.SIGTERM, signal.SIGINT):
         try:
             signal.signal(sig, _on_signal)

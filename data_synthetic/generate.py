@@ -1,4 +1,4 @@
-"""Generate the small synthetic environments bundled with envbake (run from the repo root:
+"""Generate the small synthetic environments bundled with envbake (with envbake installed:
 `python data_synthetic/generate.py`). Each has an answer known in closed form:
 
 - constant.exr     64x32 latlong, radiance 1 everywhere: the white furnace.
@@ -11,14 +11,12 @@
 """
 import math
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from envbake.sphere.geometry import cube_directions, latlong_directions  # noqa: E402
-from envbake.io.images import write_image  # noqa: E402
-from envbake.io.layouts import layout_from_faces  # noqa: E402
+from envbake.io.images import write_image
+from envbake.io.layouts import layout_from_faces
+from envbake.sphere.geometry import cube_directions, latlong_directions
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SUN_DIRECTION = np.array([math.cos(math.radians(30)), math.sin(math.radians(30)), 0.0])

@@ -20,3 +20,7 @@ SH_MAX_BANDS = 8
 
 # Largest power-of-two --size accepted.
 MAX_SIZE = 16384
+# Largest input a reader accepts, checked against the header before anything is allocated:
+# 32768 texels a side, 2^28 texels (a 16384 x 16384 image; 3 GiB as float RGB).
+MAX_DIMENSION = 32768
+MAX_TEXELS = 1 << 28

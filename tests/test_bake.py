@@ -174,3 +174,33 @@ def test_concurrent_cold_starts_share_a_valid_numba_cache(tmp_path):
     assert r.returncode == 0, r.stderr
     assert _digest(tmp_path / "o0") == _digest(tmp_path / "o1") == _digest(tmp_path / "o2")
     assert any(f.endswith(".nbi") for _, _, fs in os.walk(tmp_path / "numba-cache") for f in fs)
+
+
+def test_benchmarks_run_as_installed_from_the_checkout(tmp_path):
+    """`python benchmarks/run.py` from the repository root with envbake installed (not
+    editable): the checkout's envbake/ must not shadow the installed package."""
+    out = tmp_path / "results.md"
+    r = subprocess.run([sys.executable, os.path.join(REPO, "benchmarks", "run.py"), "--smoke",
+                        "--output", str(out)], capture_output=True, text=True, cwd=REPO,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = out.read_text()
+    assert "| prefilter 256/6 64x32 |" in text and text.count("accuracy") == 1
+    mean_errors = [float(x) for x in text.split("accuracy ")[1].split()]
+    assert len(mean_errors) == 2 and all(0 <= e < 0.1 for e in mean_errors)
+
+
+def test_bake_is_byte_identical_wherever_the_checkout_lives(tmp_path):
+    """The same relative input baked in two different directories gives the same bytes: no
+    absolute path, time or location ends up in any file."""
+    digests = []
+    for where in ("a", "deeper/b/c"):
+        root = tmp_path / where
+        (root / "data").mkdir(parents=True)
+        shutil.copy(f"{DATA}/sky_sun.hdr", root / "data" / "sky.hdr")
+        for fmt in ("dds", "exr"):
+            r = _envbake("bake", "data/sky.hdr", "-o", f"out_{fmt}", "--format", fmt, *SMALL, cwd=root)
+            assert r.returncode == 0, r.stderr
+        digests.append({fmt: _digest(root / f"out_{fmt}") for fmt in ("dds", "exr")})
+    assert digests[0] == digests[1]
+    assert str(tmp_path) not in (tmp_path / "a" / "out_dds" / "manifest.json").read_text()

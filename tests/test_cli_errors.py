@@ -124,3 +124,26 @@ def test_help_and_version_import_no_numba(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "NO-NUMBA"
     assert "$ envbake bake" in r.stdout and "$ envbake prefilter" in r.stdout
+
+
+def test_an_interrupt_swallowed_in_a_ctypes_callback_is_not_reported_twice(tmp_path):
+    """A signal landing in a callback from compiled code (numba's compiler) is 'unraisable':
+    Python would print "Exception ignored in ..." before envbake's own line. The CLI's hook
+    keeps quiet about our interruption and passes anything else on."""
+    code = (
+        "import ctypes, sys\n"
+        "import envbake.cli.main as m\n"
+        "try:\n    m.cli.main(['info', '--help'], prog_name='envbake')\nexcept SystemExit:\n    pass\n"
+        "def raise_in_callback(exc):\n"
+        "    @ctypes.CFUNCTYPE(None)\n"
+        "    def callback():\n        raise exc\n"
+        "    callback()\n"
+        "print('HOOKED' if sys.unraisablehook is m._unraisable else 'NOT', file=sys.stderr)\n"
+        "raise_in_callback(m._Interrupted(15))\n"
+        "print('--', file=sys.stderr)\n"
+        "raise_in_callback(ValueError('something else'))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    ours, other = r.stderr.split("--\n")
+    assert ours.strip() == "HOOKED"
+    assert "Exception ignored" in other and "something else" in other

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, UsageError
+from .limits import check_dimensions
+from .ranges import fit_levels
 
 MAGIC = b"DDS "
 DDSD_CAPS, DDSD_HEIGHT, DDSD_WIDTH, DDSD_PITCH = 0x1, 0x2, 0x4, 0x8
@@ -20,6 +22,7 @@ DDSCAPS_COMPLEX, DDSCAPS_TEXTURE, DDSCAPS_MIPMAP = 0x8, 0x1000, 0x400000
 DDSCAPS2_CUBEMAP, DDSCAPS2_CUBEMAP_ALLFACES = 0x200, 0xFC00
 D3D10_RESOURCE_DIMENSION_TEXTURE2D = 3
 D3D10_RESOURCE_MISC_TEXTURECUBE = 0x4
+MAX_ARRAY = 2048                    # D3D11's largest texture array
 
 
 @dataclass(frozen=True)
@@ -142,7 +145,8 @@ def _decode(buf, fmt, shape):
     if fmt.name == "rgb9e5":
         return unpack_rgb9e5(np.frombuffer(buf, "<u4").reshape(shape))
     dtype = "<f2" if fmt.name.endswith("16f") else "<f4"
-    return np.frombuffer(buf, dtype).reshape(shape + (fmt.channels,)).astype(np.float32)
+    with np.errstate(invalid="ignore"):       # a corrupt file's signalling NaNs become quiet ones
+        return np.frombuffer(buf, dtype).reshape(shape + (fmt.channels,)).astype(np.float32) + 0
 
 
 # --------------------------------------------------------------------------- files
@@ -166,8 +170,9 @@ class DDSImage:
         return self.levels[0].shape[1]
 
 
-def encode_dds(levels, format="rgba16f", cube=False, legacy=False):
-    """Bytes of a DDS file. levels[m]: (elements, h, w, C) float, elements = 6 * cubes if cube."""
+def encode_dds(levels, format="rgba16f", cube=False, legacy=False, target="DDS file"):
+    """Bytes of a DDS file. levels[m]: (elements, h, w, C) float, elements = 6 * cubes if cube.
+    Values beyond the format's range are clamped (one warning naming `target`)."""
     if format not in FORMATS:
         raise UsageError(f"unknown DDS format {format!r}; use one of {', '.join(FORMATS)}")
     fmt = FORMATS[format]
@@ -181,6 +186,7 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False):
     if legacy and array_size > 1:
         raise UsageError("the legacy DDS header cannot hold an array; use --dds-header dx10")
     mips = len(levels)
+    levels = fit_levels(levels, format, target)
     for m, lv in enumerate(levels):
         want = (elements, max(1, height >> m), max(1, width >> m))
         if lv.shape[:3] != want:
@@ -205,7 +211,7 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False):
                                  D3D10_RESOURCE_MISC_TEXTURECUBE if cube else 0, array_size, 0))
     for e in range(elements):
         for lv in levels:
-            parts.append(_encode(np.asarray(lv[e], np.float32), fmt))
+            parts.append(_encode(lv[e], fmt))
     return b"".join(parts)
 
 
@@ -252,6 +258,16 @@ def decode_dds(data, source="DDS file"):
         raise InputError(f"{source}: volume DDS textures are not supported")
     if cube and (caps2 & DDSCAPS2_CUBEMAP_ALLFACES) != DDSCAPS2_CUBEMAP_ALLFACES and legacy:
         raise InputError(f"{source}: DDS cube map without all six faces is not supported")
+    check_dimensions(source, width, height)
+    if cube and width != height:
+        raise InputError(f"{source}: DDS cube map faces are {width}x{height}, not square")
+    most = max(width, height).bit_length()
+    if mips > most:
+        raise InputError(f"{source}: the DDS header claims {mips} mip levels; a {width}x{height} "
+                         f"texture has at most {most}")
+    if array_size > MAX_ARRAY:
+        raise InputError(f"{source}: the DDS header claims an array of {array_size}; "
+                         f"envbake reads at most {MAX_ARRAY} elements")
     elements = array_size * (6 if cube else 1)
     shapes = [(max(1, height >> m), max(1, width >> m)) for m in range(mips)]
     sizes = [h * w * fmt.bytes_per_texel for h, w in shapes]

@@ -13,6 +13,8 @@ import zlib
 
 import numpy as np
 
+from .ranges import fit_levels
+
 MAGIC = 20000630
 VERSION = 2
 MULTIPART = 0x1000
@@ -57,11 +59,15 @@ def _level_shapes(width, height):
     return shapes
 
 
-def encode_multipart_cubes(chains, pixel_type="half", part_attributes=None, tile=64):
+def encode_multipart_cubes(chains, pixel_type="half", part_attributes=None, tile=64,
+                           target="OpenEXR file"):
     """Bytes of a multi-part OpenEXR file: chains[k] is cube k's whole MIP chain of 1 x 6 strips
-    [(6n, n, 3), (3n, n/2, 3), ... (1, 1, 3)] in OpenEXR's round-down order."""
+    [(6n, n, 3), (3n, n/2, 3), ... (1, 1, 3)] in OpenEXR's round-down order. Values beyond
+    half's range are clamped (one warning naming `target`)."""
     exr_type = HALF if pixel_type == "half" else FLOAT
     dtype = "<f2" if exr_type == HALF else "<f4"
+    flat = fit_levels([lv for chain in chains for lv in chain], pixel_type, target)
+    chains = [flat[k * len(chains[0]):(k + 1) * len(chains[0])] for k in range(len(chains))]
     height, width = chains[0][0].shape[:2]
     tile = min(tile, width)
     shapes = _level_shapes(width, height)

@@ -3,14 +3,19 @@
 Reading returns float32 arrays (H, W, C); writing goes through a temporary file and a rename.
 No pixel is computed here: writers take what they write, readers return what the file holds.
 """
+import contextlib
 import os
+import sys
+import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 import OpenImageIO as oiio
 
-from .atomic import atomic_target
 from ..errors import InputError, OutputError, UsageError
+from .atomic import atomic_target
+from .limits import check_dimensions
+from .ranges import fit_levels
 
 CUBE_TEXTUREFORMAT = "CubeFace Environment"   # OpenImageIO's name for envmap = cube
 
@@ -22,7 +27,7 @@ class ImageFile:
     format: str                  # OpenImageIO's format name: openexr, hdr, png, ...
     pixel_type: str              # half, float, uint8 ...
     channels: tuple
-    cube_env: bool               # OpenEXR envmap attribute = cube
+    texture_format: str          # OpenImageIO's name for OpenEXR's envmap attribute, or ""
     attributes: dict
     mips: list = field(default_factory=list)
 
@@ -30,70 +35,117 @@ class ImageFile:
     def pixels(self):
         return self.mips[0][0]
 
+    @property
+    def cube_env(self):
+        return self.texture_format == CUBE_TEXTUREFORMAT
+
 
 def _attributes(spec):
     out = {}
     for a in spec.extra_attribs:
         try:
             out[a.name] = a.value
-        except Exception:  # noqa: BLE001 - OpenImageIO types Python cannot show
+        except Exception:  # noqa: BLE001 - OpenImageIO types Python cannot show, names not UTF-8
             continue
     return out
 
 
+def _text(getter, default=""):
+    """A string from OpenImageIO, which raises UnicodeDecodeError for bytes a corrupt file put
+    into a name or an error message."""
+    try:
+        return getter()
+    except UnicodeDecodeError:
+        return default
+
+
+@contextlib.contextmanager
+def _c_stderr_captured(sink):
+    """Route the process's C-level stderr (file descriptor 2) into `sink` (a list) while the
+    block runs: libpng and libjpeg print their complaints there by themselves, and envbake
+    reports an input's problem in one line of its own."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            sink.extend(tmp.read().decode("utf-8", "replace").split("\n"))
+
+
+def _last_line(*messages):
+    lines = [ln.strip() for m in messages for ln in (m if isinstance(m, list) else m.splitlines())
+             if ln.strip()]
+    return lines[-1][:160] if lines else ""
+
+
 def read_image(path, all_levels=False):
     """Read an image file with OpenImageIO. all_levels: every EXR part and MIP level, else
-    only the top level of the first part."""
+    only the top level of the first part. Any malformed file is an InputError."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise InputError(f"{path}: no such file")
     if os.path.isdir(path):
         raise InputError(f"{path}: is a directory, not an image")
-    inp = oiio.ImageInput.open(path)
-    if inp is None:
-        msg = oiio.geterror().strip().splitlines()
-        detail = f" ({msg[-1]})" if msg else ""
-        raise InputError(f"{path}: not an image envbake can read{detail}; "
-                         "use an OpenEXR, Radiance HDR, PNG or DDS file")
-    try:
-        spec = inp.spec()
-        image = ImageFile(path=path, format=inp.format_name(), pixel_type=str(spec.format),
-                          channels=tuple(spec.channelnames),
-                          cube_env=spec.get_string_attribute("textureformat") == CUBE_TEXTUREFORMAT,
-                          attributes=_attributes(spec))
-        sub = 0
-        while True:
-            levels = []
-            mip = 0
-            while inp.seek_subimage(sub, mip):
-                levels.append(_read_level(inp, path, sub, mip))
-                mip += 1
-                if not all_levels:
-                    break
-            if not levels:
-                break
-            image.mips.append(levels)
-            sub += 1
-            if not all_levels:
-                break
-    finally:
-        inp.close()
+    c_messages = []
+    with _c_stderr_captured(c_messages):
+        inp = oiio.ImageInput.open(path)
+        if inp is None:
+            detail = _last_line(_text(oiio.geterror), c_messages)
+            raise InputError(f"{path}: not an image envbake can read"
+                             f"{f' ({detail})' if detail else ''}; "
+                             "use an OpenEXR, Radiance HDR, PNG or DDS file")
+        try:
+            image = _read_open(inp, path, all_levels, c_messages)
+        finally:
+            inp.close()
     if not image.mips:
         raise InputError(f"{path}: holds no image")
     return image
 
 
-def _read_level(inp, path, subimage, miplevel):
+def _read_open(inp, path, all_levels, c_messages):
+    spec = inp.spec()
+    if spec.deep:
+        raise InputError(f"{path}: deep (multi-sample) images are not environment maps")
+    image = ImageFile(path=path, format=_text(inp.format_name, "?"),
+                      pixel_type=_text(lambda: str(spec.format), "?"),
+                      channels=tuple(_text(lambda: tuple(spec.channelnames), ())),
+                      texture_format=_text(lambda: spec.get_string_attribute("textureformat")),
+                      attributes=_attributes(spec))
+    sub = 0
+    while True:
+        levels = []
+        mip = 0
+        while inp.seek_subimage(sub, mip):
+            levels.append(_read_level(inp, path, sub, mip, c_messages))
+            mip += 1
+            if not all_levels:
+                break
+        if not levels:
+            break
+        image.mips.append(levels)
+        sub += 1
+        if not all_levels:
+            break
+    return image
+
+
+def _read_level(inp, path, subimage, miplevel, c_messages):
     spec = inp.spec()
     nch = spec.nchannels
+    check_dimensions(path, spec.width, spec.height, max(1, spec.depth), nch)
     data = inp.read_image(subimage, miplevel, 0, nch, "float")
-    err = inp.geterror()
-    if data is None or err:
+    err = _text(inp.geterror)
+    if data is None or err or np.size(data) != spec.width * spec.height * max(1, spec.depth) * nch:
+        detail = _last_line(err, c_messages)
         raise InputError(f"{path}: truncated or corrupt image data"
-                         f"{' (' + err.strip().splitlines()[-1] + ')' if err else ''}; "
-                         "re-export or re-download the file")
-    data = np.asarray(data, np.float32).reshape(spec.height, spec.width, nch)
-    return data
+                         f"{f' ({detail})' if detail else ''}; re-export or re-download the file")
+    return np.asarray(data, np.float32).reshape(spec.height, spec.width, nch)
 
 
 def _spec(width, height, channels, pixel_type, attributes):
@@ -117,7 +169,7 @@ def write_image(path, pixels, pixel_type="half", attributes=None):
     """Write one image (H, W, C) as .exr (half/float), .hdr or .png (uint8/uint16)."""
     path = os.fspath(path)
     pixel_type = _check_pixel_type(path, pixel_type)
-    pixels = np.ascontiguousarray(pixels, np.float32)
+    pixels = np.ascontiguousarray(fit_levels([pixels], pixel_type, path)[0])
     if pixels.ndim == 2:
         pixels = pixels[..., None]
     h, w, c = pixels.shape
@@ -142,6 +194,7 @@ def write_exr_cube(path, chain, pixel_type="half", attributes=None):
     """Write the whole MIP chain of 1 x 6 face strips [(6n, n, C), (3n, n/2, C), ..., (1, 1, C)]
     as one tiled, MIP-mapped OpenEXR cube env map (envmap = cube)."""
     path = os.fspath(path)
+    chain = fit_levels(chain, pixel_type, path)
     n = chain[0].shape[1]
     spec = _spec(n, 6 * n, chain[0].shape[2], pixel_type, attributes)
     spec.tile_width = spec.tile_height = min(64, n)

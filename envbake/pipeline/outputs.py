@@ -49,7 +49,8 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
             raise UsageError(f"--format {format} cannot hold a cube map; use one of "
                              f"{', '.join(dds.WRITABLE_CUBE)}")
         levels = [np.concatenate([c[m] for c in cubes]) for m in range(len(cubes[0]))]
-        write_bytes(path, dds.encode_dds(levels, format, cube=True, legacy=(dds_header == "legacy")))
+        write_bytes(path, dds.encode_dds(levels, format, cube=True, legacy=(dds_header == "legacy"),
+                                         target=path))
     elif ext == ".exr" and len(cubes) == 1:
         attrs = dict(attributes or {}, **(part_attributes or [{}])[0])
         attrs["envbake:levels"] = len(cubes[0])
@@ -60,7 +61,7 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
         parts = [dict(attributes or {}, **((part_attributes or [{}] * len(cubes))[k]),
                       **{"envbake:levels": len(c), "name": f"cube{k}"}) for k, c in enumerate(cubes)]
         write_bytes(path, encode_multipart_cubes([exr_cube_chain(c) for c in cubes],
-                                                 exr_pixel_type(format), parts))
+                                                 exr_pixel_type(format), parts, target=path))
     else:
         raise UsageError(f"{path}: a cube map is written as .dds or .exr, not {ext or 'no extension'}")
 
@@ -87,7 +88,7 @@ def write_flat(path, img, format, dds_header, attributes):
     ext = extension(path)
     if ext == ".dds":
         return write_bytes(path, dds.encode_dds([img[None]], format, cube=False,
-                                                legacy=(dds_header == "legacy")))
+                                                legacy=(dds_header == "legacy"), target=path))
     return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
                               attributes)
 
@@ -106,7 +107,7 @@ def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
         elif format not in dds.WRITABLE_LUT:
             raise UsageError(f"--format {format} is not a LUT format; use rg16f or rg32f")
         write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
-                                         legacy=(dds_header == "legacy")))
+                                         legacy=(dds_header == "legacy"), target=path))
     elif ext == ".exr":
         images.write_image(path, lut, "float", attributes)
     elif ext == ".png":

@@ -24,6 +24,7 @@ from numba import njit, prange
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import InputError
 from ..lighting.harmonics import normalisation, sh_eval
+from .inputs import as_rgb
 from ..sphere.resample import bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_latlong
 
 GOLD_F0 = (1.0, 0.782, 0.344)
@@ -49,12 +50,23 @@ def _read_cube_levels(path):
     if path.lower().endswith(".dds"):
         from ..io.dds import read_dds
         d = read_dds(path)
-        return [np.ascontiguousarray(lv[:6, ..., :3]) for lv in d.levels]
+        if not d.cube:
+            raise InputError(f"{path}: the specular output must be a cube map")
+        return [np.ascontiguousarray(as_rgb(lv[:6])) for lv in d.levels]
     from ..io.images import read_image
     img = read_image(path, all_levels=True)
-    count = int(img.attributes.get("envbake:levels", len(img.mips[0])))
-    return [np.ascontiguousarray(lv[..., :3].reshape(6, lv.shape[1], lv.shape[1], 3))
-            for lv in img.mips[0][:count]]
+    try:
+        count = int(img.attributes.get("envbake:levels", len(img.mips[0])))
+    except (TypeError, ValueError):
+        count = len(img.mips[0])
+    levels = []
+    for lv in img.mips[0][:max(1, count)]:
+        n = lv.shape[1]
+        if not img.cube_env or lv.shape[0] != 6 * n:
+            raise InputError(f"{path}: the specular output must be an OpenEXR cube env map of "
+                             "1x6 face strips")
+        levels.append(np.ascontiguousarray(as_rgb(lv).reshape(6, n, n, 3)))
+    return levels
 
 
 def _read_lut(path):
@@ -65,36 +77,54 @@ def _read_lut(path):
     return read_image(path).pixels
 
 
+def _manifest_part(manifest_path, manifest):
+    """(specular file, LUT file, irradiance SH rows, source, settings) of a manifest, checked
+    so that nothing it says can make the renderer index past an array."""
+    outputs = {o["kind"]: o for o in manifest["outputs"]}
+    spec, lut_out, sh_out = outputs["specular"], outputs["brdf_lut"], outputs["sh"]
+    if lut_out.get("multiscatter"):
+        raise InputError(f"{manifest_path}: the preview shades with the single-scattering LUT; "
+                         "bake without --multiscatter")
+    irr_sh = np.asarray(sh_out["coefficients"][0]["irradiance"], np.float64)
+    bands = int(round(math.sqrt(irr_sh.shape[0]))) if irr_sh.ndim == 2 else 0
+    if not (irr_sh.ndim == 2 and irr_sh.shape == (bands * bands, 3) and 1 <= bands <= 8
+            and np.isfinite(irr_sh).all()):
+        raise ValueError("the SH irradiance rows are not bands^2 finite [r, g, b] rows")
+    window = sh_out["window"]
+    window = window[0] if isinstance(window, list) else window
+    strength = window.get("strength")
+    settings = (f"specular {int(spec['face_size'])}^2 x {len(spec['levels'])} levels, "
+                f"{spec.get('samples')} samples; SH {bands} bands, window {window.get('kind')}"
+                + (f" {float(strength):.3g}" if strength is not None else "")
+                + f"; LUT {int(lut_out['size'])}^2")
+    return (str(spec["file"]), str(lut_out["file"]), irr_sh, str(manifest["sources"][0]["path"]),
+            settings)
+
+
 def load_bake(path):
     """BakeData from a bake directory or its manifest.json."""
     path = os.fspath(path)
     manifest_path = os.path.join(path, "manifest.json") if os.path.isdir(path) else path
     folder = os.path.dirname(manifest_path)
     try:
-        with open(manifest_path) as f:
-            manifest = json.load(f)
-        outputs = {o["kind"]: o for o in manifest["outputs"]}
-        spec_file = outputs["specular"]["file"]
-        lut_out = outputs["brdf_lut"]
+        with open(manifest_path, "rb") as f:
+            manifest = json.loads(f.read().decode("utf-8"))
+        spec_file, lut_file, irr_sh, source, settings = _manifest_part(manifest_path, manifest)
     except FileNotFoundError:
         raise InputError(f"{manifest_path}: no such file; give a bake directory, its "
                          "manifest.json, or an environment map") from None
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"{manifest_path}: not an envbake manifest ({exc})") from None
-    if lut_out.get("multiscatter"):
-        raise InputError(f"{manifest_path}: the preview shades with the single-scattering LUT; "
-                         "bake without --multiscatter")
-    spec = outputs["specular"]
-    irr_sh = np.asarray(outputs["sh"]["coefficients"][0]["irradiance"], np.float64)
-    window = outputs["sh"]["window"]
-    window = window[0] if isinstance(window, list) else window
-    settings = (f"specular {spec['face_size']}^2 x {len(spec['levels'])} levels, "
-                f"{spec.get('samples')} samples; SH {outputs['sh']['bands']} bands, window "
-                f"{window.get('kind')}" + (f" {window['strength']:.3g}" if "strength" in window else "")
-                + f"; LUT {lut_out['size']}^2")
-    return BakeData(specular=_read_cube_levels(os.path.join(folder, spec_file)),
-                    irradiance_sh=irr_sh, lut=_read_lut(os.path.join(folder, lut_out["file"])),
-                    source=manifest["sources"][0]["path"], settings=settings)
+    except IsADirectoryError:
+        raise InputError(f"{manifest_path}: is a directory, not a manifest") from None
+    except (ValueError, KeyError, TypeError, IndexError, AttributeError, OverflowError) as exc:
+        raise InputError(f"{manifest_path}: not an envbake manifest ({type(exc).__name__}: "
+                         f"{str(exc)[:80]}); bake one with `envbake bake IN -o DIR`") from None
+    specular = _read_cube_levels(os.path.join(folder, spec_file))
+    lut = _read_lut(os.path.join(folder, lut_file))
+    if lut.ndim != 3 or lut.shape[2] < 2:
+        raise InputError(f"{os.path.join(folder, lut_file)}: a BRDF LUT needs two channels "
+                         "(scale, bias)")
+    return BakeData(specular=specular, irradiance_sh=irr_sh, lut=lut, source=source,
+                    settings=settings)
 
 
 def bake_in_memory(env):
