@@ -3,14 +3,15 @@ import click
 
 from .cmd_prefilter import prefilter_options
 from .cmd_sh import bands_option, strength_option, window_option
-from .options import dds_header_option, environment_options, size_option
+from .options import dds_header_option, environment_options, input_stem, say_written, size_option
 from .progress import level_progress
 
 
 @click.command("bake")
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Output directory (made if missing).")
+@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
+              help="Output directory (made if missing). Default: <IN's name>/ in the current "
+                   "directory.")
 @click.option("--format", "container", type=click.Choice(["dds", "exr"]), default="dds",
               show_default=True, help="Container of the cube maps and the LUT.")
 @prefilter_options
@@ -36,13 +37,22 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
             lut_format, multiscatter, cloth, dds_header, sanitize, input_space, output_space):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
-    Several inputs make cube-map arrays in the order given.
+    Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
+    cube-map arrays in the order given, into the directory named with -o.
 
     \b
+      $ envbake bake sky.hdr
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky
       $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
     """
     import envbake
+    from envbake.errors import UsageError
+    target = out_dir
+    if target is None:
+        if len(inputs) != 1:
+            raise UsageError(f"{len(inputs)} inputs make cube-map arrays, which have no default "
+                             "name: give the directory with -o/--output")
+        target = input_stem(inputs[0])
     from envbake.lighting.specular import default_levels
     n_levels = default_levels(size) if levels is None else levels
     bars = {}
@@ -57,7 +67,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
             bars[path](level, done, total)
 
     try:
-        envbake.bake(list(inputs), out_dir, format=container, size=size, levels=levels,
+        envbake.bake(list(inputs), target, format=container, size=size, levels=levels,
                      samples=samples, source_size=source_size, clamp=clamp,
                      irradiance_size=irradiance_size, irradiance_method=irradiance_method,
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
@@ -69,3 +79,4 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
         for bar in bars.values():
             if bar:
                 bar.close()
+    say_written(out_dir, target + "/")

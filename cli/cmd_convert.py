@@ -1,8 +1,10 @@
 """envbake convert: reproject an environment to another layout."""
+import os
+
 import click
 
 from .options import (cube_format_option, dds_header_option, environment_options, load,
-                      output_option, size_option)
+                      output_option, output_path, say_written, size_option)
 
 LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 
@@ -20,13 +22,24 @@ LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 def command(input, output, layout, size, format_, dds_header, sanitize, input_space, output_space):
     """Reproject IN to any layout, area-filtering when shrinking.
 
+    Without -o, writes <IN's name>_<layout> in the current directory, with IN's extension
+    (.dds for a cube).
+
     \b
-      $ envbake convert data_synthetic/sky_sun.hdr -o sky.dds --layout cube --size 128
+      $ envbake convert sky.hdr --layout hcross
+      $ envbake convert sky.hdr -o sky.dds --layout cube --size 128
       $ envbake convert sky.dds -o sky_cross.exr --layout hcross
     """
+    from envbake.errors import UsageError
+    if layout is None and output is None:
+        raise UsageError("convert needs --layout (cube, latlong, hcross, vcross, hstrip, vstrip) "
+                         "to name its output, or -o OUT")
     if layout is None:
         layout = "cube" if output.lower().endswith(".dds") else "latlong"
+    ext = ".dds" if layout == "cube" else os.path.splitext(input)[1] or ".exr"
+    target = output_path(output, [input], layout, ext)
     env = load(input, sanitize, input_space, output_space)
     from envbake.pipeline.outputs import write_environment
-    write_environment(output, env, layout, size, format_, dds_header,
+    write_environment(target, env, layout, size, format_, dds_header,
                       attributes={"envbake:source": input, "envbake:layout": layout})
+    say_written(output, target)

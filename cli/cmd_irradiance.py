@@ -3,7 +3,7 @@ import click
 
 from .cmd_sh import bands_option, strength_option, window_option
 from .options import (cube_format_option, dds_header_option, environment_options, load,
-                      output_option, size_option)
+                      output_option, output_path, say_written, size_option)
 
 
 @click.command("irradiance")
@@ -24,10 +24,12 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
             sanitize, input_space, output_space):
     """Irradiance cube map of IN: E/pi, the outgoing radiance of a white Lambertian surface.
 
-    Several inputs make a cube-map array.
+    Without -o, writes <IN's name>_irradiance.dds in the current directory. Several inputs
+    make a cube-map array, named with -o.
 
     \b
-      $ envbake irradiance data_synthetic/sky_sun.hdr -o irradiance.dds --size 32
+      $ envbake irradiance sky.exr
+      $ envbake irradiance sky.exr -o out/irradiance.dds --size 32
       $ envbake irradiance --sh sh.json -o irradiance.exr
     """
     import envbake
@@ -37,6 +39,7 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
         raise UsageError("give either input files or --sh, not both")
     if not sh_json and not inputs:
         raise UsageError("give an input file (or --sh sh.json)")
+    target = output_path(output, inputs or (sh_json,), "irradiance", ".dds")
     cubes, meta = [], {}
     if sh_json:
         coefficients = envbake.api.SHCoefficients.from_json(sh_json)
@@ -48,4 +51,5 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
                                          strength=strength, bands=bands)])
     attributes = {"envbake:version": envbake.__version__, "envbake:kind": "irradiance E/pi",
                   "envbake:method": method, **meta}
-    write_cube(output, cubes, format_, dds_header, attributes)
+    write_cube(target, cubes, format_, dds_header, attributes)
+    say_written(output, target)

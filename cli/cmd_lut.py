@@ -1,7 +1,7 @@
 """envbake lut: the split-sum BRDF lookup table."""
 import click
 
-from .options import dds_header_option, output_option
+from .options import dds_header_option, output_option, output_path, say_written
 
 
 @click.command("lut")
@@ -20,13 +20,16 @@ def command(output, size, samples, multiscatter, cloth, format_, dds_header):
     """Write the split-sum BRDF LUT: column NoV = (c+.5)/N, row 0 first = roughness (r+.5)/N.
 
     R = scale, G = bias: specular = prefiltered * (F0 * R + G). Written as .exr (float32),
-    .dds or .png (16-bit).
+    .dds or .png (16-bit); without -o, brdf_lut.dds in the current directory.
 
     \b
-      $ envbake lut -o brdf_lut.dds --size 128
+      $ envbake lut
+      $ envbake lut -o out/brdf_lut.dds --size 128
       $ envbake lut -o brdf_lut_ms.exr --multiscatter --cloth
     """
     import envbake
     from envbake.pipeline.outputs import write_lut
     lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
-    write_lut(output, lut, format_, dds_header, multiscatter=multiscatter)
+    target = output_path(output, [], fixed="brdf_lut.dds")
+    write_lut(target, lut, format_, dds_header, multiscatter=multiscatter)
+    say_written(output, target)

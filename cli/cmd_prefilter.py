@@ -2,7 +2,7 @@
 import click
 
 from .options import (cube_format_option, dds_header_option, environment_options, load,
-                      output_option, size_option)
+                      output_option, output_path, say_written, size_option)
 
 
 def prefilter_options(f):
@@ -32,10 +32,12 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
             sanitize, input_space, output_space):
     """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2.
 
-    Several inputs make a cube-map array (DDS) or a multi-part OpenEXR file.
+    Without -o, writes <IN's name>_specular.dds in the current directory. Several inputs make
+    a cube-map array (DDS) or a multi-part OpenEXR file, named with -o.
 
     \b
-      $ envbake prefilter data_synthetic/sky_sun.hdr -o specular.dds
+      $ envbake prefilter --levels 5 sky.exr
+      $ envbake prefilter sky.exr -o out/specular.dds
       $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --format rgb9e5
     """
     import envbake
@@ -43,6 +45,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
     from envbake.lighting.specular import default_levels, roughness_of_levels
     from .progress import level_progress
     levels = default_levels(size) if levels is None else levels
+    target = output_path(output, inputs, "specular", ".dds")
     cubes = []
     for path in inputs:
         env = load(path, sanitize, input_space, output_space)
@@ -58,5 +61,6 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
                   "envbake:kind": "GGX prefiltered specular (split-sum first factor)",
                   "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness),
                   "envbake:alpha": "perceptual roughness squared"}
-    write_cube(output, cubes, format_, dds_header, attributes,
+    write_cube(target, cubes, format_, dds_header, attributes,
                [{"envbake:source": p} for p in inputs])
+    say_written(output, target)

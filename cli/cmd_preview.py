@@ -3,13 +3,13 @@ import os
 
 import click
 
-from .options import environment_options, load
+from .options import environment_options, input_stem, load, output_path, say_written
 
 
 @click.command("preview")
 @click.argument("source", type=click.Path())
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output PNG (8-bit sRGB).")
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="Output PNG (8-bit sRGB). Default: <name>_preview.png in the current directory.")
 @click.option("--exposure", type=float, default=0.0, show_default=True, help="Exposure in EV.")
 @click.option("--width", type=click.IntRange(96, 8192), default=1024, show_default=True,
               help="Image width in pixels.")
@@ -19,13 +19,16 @@ def command(source, output, exposure, width, sanitize, input_space, output_space
     map baked in memory with the defaults.
 
     \b
+      $ envbake preview sky.hdr --exposure -1
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
-      $ envbake preview data_synthetic/sky_sun.hdr -o sky.png --exposure -1
     """
     from envbake.io.images import write_image
     from envbake.pipeline.preview import bake_in_memory, load_bake, preview_image
+    name = os.path.dirname(source) if source.lower().endswith(".json") else source
+    target = output_path(output, [source], fixed=f"{input_stem(name)}_preview.png")
     if os.path.isdir(source) or source.lower().endswith(".json"):
         data = load_bake(source)
     else:
         data = bake_in_memory(load(source, sanitize, input_space, output_space))
-    write_image(output, preview_image(data, width, exposure), "uint8")
+    write_image(target, preview_image(data, width, exposure), "uint8")
+    say_written(output, target)

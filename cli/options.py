@@ -1,4 +1,6 @@
-"""Options shared by several commands, defined once."""
+"""Options shared by several commands, defined once, and the default output names."""
+import os
+
 import click
 
 from envbake.config import MAX_SIZE
@@ -18,9 +20,10 @@ def size_option(default, help_text, name="--size"):
                         callback=_power_of_two, help=help_text)
 
 
-output_option = click.option("-o", "--output", "output", required=True,
-                             type=click.Path(dir_okay=False, writable=False),
-                             help="Output file; the container follows the extension.")
+output_option = click.option(
+    "-o", "--output", "output", default=None, type=click.Path(dir_okay=False, writable=False),
+    help="Output file; the container follows the extension. Default: named after the input, "
+         "in the current directory.")
 sanitize_option = click.option(
     "--sanitize", is_flag=True,
     help="Replace NaN, Inf and negative texels with 0 (and say how many) instead of failing.")
@@ -50,3 +53,38 @@ def load(path, sanitize, input_space, output_space):
     from envbake.pipeline.inputs import load_environment
     return load_environment(path, sanitize=sanitize, input_space=input_space,
                             working_space=output_space)
+
+
+# --------------------------------------------------------------------------- default outputs
+
+def input_stem(path):
+    """'sky' for sky.hdr, dir/sky.exr and sky_{face}.exr."""
+    base = os.path.basename(os.fspath(path).rstrip("/\\"))
+    stem = os.path.splitext(base)[0] if "." in base else base
+    return stem.replace("{face}", "").strip("_-. ") or "environment"
+
+
+def output_path(output, inputs, suffix=None, ext=".dds", fixed=None):
+    """`output` when given, else the default in the current directory: `fixed`, or
+    <stem of the only input>_<suffix><ext>; never one of the inputs."""
+    from envbake.errors import UsageError
+    path = output
+    if path is None:
+        if fixed is not None:
+            path = fixed
+        elif len(inputs) != 1:
+            raise UsageError(f"{len(inputs)} inputs make a cube-map array, which has no default "
+                             "name: give it one with -o/--output")
+        else:
+            path = f"{input_stem(inputs[0])}{'_' + suffix if suffix else ''}{ext}"
+    from envbake.pipeline.outputs import refuse_inputs
+    refuse_inputs([path], inputs)
+    return path
+
+
+def say_written(output_given, path):
+    """One line on stderr naming what was written when envbake chose the name (not with -q)."""
+    ctx = click.get_current_context(silent=True)
+    quiet = bool(ctx and ctx.find_root().obj and ctx.find_root().obj.get("quiet"))
+    if output_given is None and not quiet:
+        click.echo(f"envbake: wrote {path}", err=True)

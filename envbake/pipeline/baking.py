@@ -22,7 +22,7 @@ from ..lighting.specular import (DEFAULT_SAMPLES, default_levels, default_source
                                  roughness_of_levels)
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, prefilter, sh
-from .outputs import exr_pixel_type, write_cube, write_lut
+from .outputs import exr_pixel_type, refuse_inputs, write_cube, write_lut
 
 CONVENTIONS = {
     "world": "right-handed, +Y up; directions are unit vectors (x, y, z)",
@@ -72,6 +72,10 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         raise UsageError("bake needs at least one input")
     levels = default_levels(size) if levels is None else levels
     ext = f".{format}"
+    lut_name = "brdf_lut" + ext
+    refuse_inputs([os.path.join(out_dir, name) for name in
+                   ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json")],
+                  inputs)
     os.makedirs(out_dir, exist_ok=True)
     sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
     for path in inputs:
@@ -104,7 +108,6 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     write_cube(os.path.join(out_dir, "specular" + ext), specular_cubes, cube_format, dds_header,
                dict(common, **{"envbake:kind": "GGX prefiltered specular",
                                "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts)
-    lut_name = "brdf_lut" + ext
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
 
     pixel_format = cube_format if format == "dds" else exr_pixel_type(cube_format)

@@ -4,6 +4,8 @@ Encoding lives in io/; this module picks the container, checks that the pixel fo
 what is written, and computes the one thing a container needs that is not a roughness level:
 the tail of an OpenEXR cube's MIP chain, which OpenEXR requires down to 1 x 1.
 """
+import os
+
 import numpy as np
 
 from ..errors import UsageError
@@ -11,6 +13,25 @@ from ..io import dds, images, layouts
 from ..io.atomic import write_bytes
 from ..sphere.resample import downsample_cube
 from .inputs import extension
+
+
+def _input_files(inputs):
+    for path in inputs:
+        path = os.fspath(path)
+        if "{face}" in path:
+            yield from (path.replace("{face}", s) for s in ("px", "nx", "py", "ny", "pz", "nz"))
+        else:
+            yield path
+
+
+def refuse_inputs(outputs, inputs):
+    """UsageError when writing `outputs` would replace one of the `inputs` (the same file by
+    any name)."""
+    for out in outputs:
+        for src in _input_files(inputs):
+            if os.path.exists(out) and os.path.exists(src) and os.path.samefile(out, src):
+                raise UsageError(f"{out}: is an input of this command; envbake never writes "
+                                 "over its input (choose another -o/--output)")
 
 
 def exr_pixel_type(format):
