@@ -151,11 +151,12 @@ def prefilter_accuracy(path, size=256, per_level=300, seed=0):
     import numpy as np
     import naive
     import envbake
+    from envbake.lighting.colour import luminance_weights
     from envbake.sphere.geometry import cube_directions
     from envbake.lighting.specular import roughness_of_levels
     env = envbake.load_environment(path)
     chain = envbake.prefilter(env, size=size)
-    w = env.luminance_weights()
+    w = luminance_weights(env.colour_space)
     rng = np.random.default_rng(seed)
     rows = []
     for level, r in zip(range(1, len(chain)), roughness_of_levels(len(chain))[1:]):

@@ -34,22 +34,23 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
     """
     import envbake
     from envbake.errors import UsageError
-    from envbake.pipeline.outputs import write_cube
+    from envbake.pipeline.outputs import lattice_for, write_cube
     if sh_json and inputs:
         raise UsageError("give either input files or --sh, not both")
     if not sh_json and not inputs:
         raise UsageError("give an input file (or --sh sh.json)")
     target = output_path(output, inputs or (sh_json,), "irradiance", ".dds")
+    lattice = lattice_for(target)
     cubes, meta = [], {}
     if sh_json:
         coefficients = envbake.api.SHCoefficients.from_json(sh_json)
-        cubes.append([envbake.irradiance(size=size, coefficients=coefficients)])
+        cubes.append([envbake.irradiance(size=size, coefficients=coefficients, lattice=lattice)])
         meta = {"envbake:window": str(coefficients.window)}
     for path in inputs:
         env = load(path, sanitize, input_space, output_space)
         cubes.append([envbake.irradiance(env, size=size, method=method, window=window,
-                                         strength=strength, bands=bands)])
+                                         strength=strength, bands=bands, lattice=lattice)])
     attributes = {"envbake:version": envbake.__version__, "envbake:kind": "irradiance E/pi",
                   "envbake:method": method, **meta}
-    write_cube(target, cubes, format_, dds_header, attributes)
+    write_cube(target, cubes, format_, dds_header, attributes, lattice=lattice)
     say_written(output, target)

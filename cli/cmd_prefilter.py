@@ -41,7 +41,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
       $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --format rgb9e5
     """
     import envbake
-    from envbake.pipeline.outputs import write_cube
+    from envbake.pipeline.outputs import lattice_for, write_cube
     from envbake.lighting.specular import default_levels, roughness_of_levels
     from .progress import level_progress
     levels = default_levels(size) if levels is None else levels
@@ -52,7 +52,8 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
         bar = level_progress(levels, f"prefilter {path}")
         try:
             cubes.append(envbake.prefilter(env, size=size, levels=levels, samples=samples,
-                                           source_size=source_size, clamp=clamp, progress=bar))
+                                           source_size=source_size, clamp=clamp, progress=bar,
+                                           lattice=lattice_for(target)))
         finally:
             if bar:
                 bar.close()
@@ -62,5 +63,5 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
                   "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness),
                   "envbake:alpha": "perceptual roughness squared"}
     write_cube(target, cubes, format_, dds_header, attributes,
-               [{"envbake:source": p} for p in inputs])
+               [{"envbake:source": p} for p in inputs], lattice=lattice_for(target))
     say_written(output, target)

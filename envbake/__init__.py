@@ -9,7 +9,7 @@ from .errors import EnvbakeError, InputError, OutputError, UsageError
 
 _LAZY = {
     "load_environment": ("api", "load_environment"),
-    "Environment": ("environment", "Environment"),
+    "Environment": ("sphere.environment", "Environment"),
     "write_cube": ("api", "write_cube"),
     "sh": ("api", "sh"),
     "irradiance": ("api", "irradiance"),

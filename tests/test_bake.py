@@ -96,11 +96,14 @@ def test_cube_map_array_equals_single_bakes(run, tmp_path):
                "--cube-format", "rgba32f").exit_code == 0
     img = read_image(tmp_path / "arr_exr" / "specular.exr", all_levels=True)
     assert len(img.mips) == 2 and img.cube_env and img.attributes["envbake:levels"] == 3
-    for k in range(2):
+    for k, path in enumerate(inputs):
         assert [lv.shape[:2] for lv in img.mips[k]][:3] == [(192, 32), (96, 16), (48, 8)]
-        for m_ in range(3):
-            np.testing.assert_array_equal(img.mips[k][m_].reshape(arr.levels[m_][6 * k:6 * k + 6, ..., :3].shape),
-                                          arr.levels[m_][6 * k:6 * k + 6, ..., :3])
+        single = tmp_path / f"e{k}"
+        assert run("bake", path, "-o", single, *SMALL, "--format", "exr",
+                   "--cube-format", "rgba32f").exit_code == 0
+        one = read_image(single / "specular.exr", all_levels=True)
+        for m_ in range(len(one.mips[0])):
+            np.testing.assert_array_equal(img.mips[k][m_], one.mips[0][m_])
 
 
 def test_python_api(tmp_path):

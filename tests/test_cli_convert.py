@@ -29,7 +29,8 @@ def test_direction_coded_lands_on_the_right_faces(run, tmp_path, direction_latlo
         want = direction_coded(g.latlong_directions(64, 32))
     else:
         assert env.kind == "cube" and env.pixels.shape == (6, 16, 16, 3)
-        want = direction_coded(g.cube_directions(16))
+        assert env.lattice == ("exr" if (layout, ext) == ("cube", "exr") else "gl")
+        want = direction_coded(g.cube_directions(16, env.lattice))
     tol = 0.01 if ext == "hdr" else 0.02     # RGBE keeps 8 mantissa bits
     assert np.abs(env.pixels - want).max() < tol + 0.02
     # and back to latlong

@@ -15,7 +15,7 @@ def test_multipart_cube_arrays_read_back_exactly(tmp_path, fmt, dtype, n, cubes)
               for _ in range(cubes)]
     path = tmp_path / "a.exr"
     write_cube(path, chains, fmt, "dx10", {"envbake:kind": "test"},
-               [{"envbake:source": f"in{k}.exr"} for k in range(cubes)])
+               [{"envbake:source": f"in{k}.exr"} for k in range(cubes)], lattice="exr")
     img = read_image(path, all_levels=True)
     assert len(img.mips) == cubes and img.cube_env
     inp = oiio.ImageInput.open(str(path))

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from envbake.sphere import geometry as g
-from envbake.environment import Environment
+from envbake.lighting.colour import luminance_weights
+from envbake.sphere.environment import Environment
 from envbake.lighting.specular import (default_levels, normalisation, prefilter_environment,
                               roughness_of_levels, sample_set)
 
@@ -64,7 +65,7 @@ def test_levels_against_brute_force_with_a_sun():
     img = _sky_sun(128)
     env = Environment("latlong", img)
     chain = prefilter_environment(env, size=32, levels=5)
-    w = env.luminance_weights()
+    w = luminance_weights(env.colour_space)
     for level, r in zip(chain[1:], roughness_of_levels(5)[1:]):
         dirs = g.cube_directions(level.shape[1])
         ref = naive.prefilter_brute_force("latlong", img, dirs, r * r)
@@ -125,7 +126,7 @@ def test_no_seams_across_cube_edges():
     img = _sky_sun(256, sun_ratio=300.0, radius_deg=4.0)
     env = Environment("latlong", img)
     chain = prefilter_environment(env, size=32, levels=5)
-    w = env.luminance_weights()
+    w = luminance_weights(env.colour_space)
     for level in chain[1:]:
         n = level.shape[1]
         L = level @ w
@@ -160,9 +161,15 @@ def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
     img = read_image(exr, all_levels=True)
     assert img.cube_env and img.attributes["envbake:levels"] == 3
     assert img.attributes["envbake:roughness"] == "0,0.5,1"
-    for m in range(3):
-        np.testing.assert_array_equal(img.mips[0][m].reshape(dds.levels[m][..., :3].shape),
-                                      dds.levels[m][..., :3])
+    # the EXR holds OpenEXR's faces: the definition evaluated at OpenEXR's texel directions
+    from envbake.pipeline.inputs import load_environment
+    env = load_environment(src)
+    for m in (1, 2):
+        n = dds.levels[m].shape[1]
+        exr_faces = img.mips[0][m].reshape(6, n, n, 3)
+        ref = naive.prefilter_brute_force("latlong", env.pixels, g.cube_directions(n, "exr"), (m / 2) ** 2)
+        rel = np.abs(exr_faces - ref) / ref
+        assert rel.mean() < 0.002 and rel.max() < 0.03, (m, rel.mean(), rel.max())
     arr = tmp_path / "probes.dds"
     assert run("prefilter", src, f"{DATA}/direction.exr", "-o", arr, "--size", 32,
                "--format", "rgba32f").exit_code == 0

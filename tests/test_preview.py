@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from envbake.sphere import geometry as g
-from envbake.environment import Environment
+from envbake.sphere.environment import Environment
 from envbake.pipeline.preview import (DIELECTRIC_F0, GOLD_F0, bake_in_memory, render_spheres,
                              sphere_layout)
 

@@ -61,8 +61,8 @@ def test_every_writer_clamps_half(tmp_path, caplog):
     big = np.full((6, 4, 4, 3), 1e6, np.float32)
     big[0, 0, 0] = 1.0
     with caplog.at_level(logging.WARNING, logger="envbake"):
-        write_cube(tmp_path / "c.exr", [[big]], "rgba16f")                     # OpenImageIO
-        write_cube(tmp_path / "a.exr", [[big], [big]], "rgba16f")              # our multi-part writer
+        write_cube(tmp_path / "c.exr", [[big]], "rgba16f", lattice="exr")                   # OpenImageIO
+        write_cube(tmp_path / "a.exr", [[big], [big]], "rgba16f", lattice="exr")            # our multi-part writer
         write_image(tmp_path / "l.exr", big[0], "half")
         write_cube(tmp_path / "c.dds", [[big]], "rgba16f")
     for name in ("c.exr", "a.exr", "l.exr"):

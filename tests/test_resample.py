@@ -2,14 +2,14 @@ import numpy as np
 import pytest
 
 from envbake.sphere import geometry as g
-from envbake.sphere.resample import cube_pyramid, pad_pyramid, sample_cube, to_cube, to_latlong
+from envbake.sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube, to_cube, to_latlong
 
 from conftest import direction_coded
 
 
 def test_latlong_to_cube_direction_coded():
     ll = direction_coded(g.latlong_directions(512, 256))
-    faces = to_cube("latlong", ll, 32)
+    faces = to_cube(Source("latlong", ll), 32)
     want = direction_coded(g.cube_directions(32))
     # area filtering of a linear function is exact up to the curvature of the footprint
     assert np.abs(faces - want).max() < 0.02
@@ -18,7 +18,7 @@ def test_latlong_to_cube_direction_coded():
 
 def test_cube_to_latlong_direction_coded():
     faces = direction_coded(g.cube_directions(64))
-    ll = to_latlong("cube", faces, 128)
+    ll = to_latlong(Source("cube", faces), 128)
     want = direction_coded(g.latlong_directions(128, 64))
     assert np.abs(ll - want).max() < 0.02
 
@@ -27,7 +27,7 @@ def test_latlong_cube_latlong_smooth_within_1pct_rms():
     d = g.latlong_directions(256, 128)
     smooth = (1.0 + 0.5 * d[..., :1] * d[..., 1:2] + 0.3 * np.cos(3 * d[..., 2:3])
               + 0.2 * d).astype(np.float32)
-    back = to_latlong("cube", to_cube("latlong", smooth, 64), 256)
+    back = to_latlong(Source("cube", to_cube(Source("latlong", smooth), 64)), 256)
     rms = np.sqrt(((back - smooth) ** 2).mean()) / np.sqrt((smooth ** 2).mean())
     assert rms < 0.01
 
@@ -46,7 +46,7 @@ def test_shrinking_keeps_the_energy_of_a_one_texel_sun(size):
     img = np.full((256, 512, 3), 0.1, np.float32)
     for row, col in [(60, 300), (61, 17), (128, 255)]:
         img[row, col] = 50000.0
-    faces = to_cube("latlong", img, size)
+    faces = to_cube(Source("latlong", img), size)
     np.testing.assert_allclose(_energy_cube(faces), _energy_latlong(img), rtol=0.03)
 
 
@@ -76,6 +76,6 @@ def test_cube_sampling_is_continuous_across_edges_and_corners():
 
 
 def test_constant_environment_stays_constant():
-    faces = to_cube("latlong", np.full((64, 128, 3), 2.5, np.float32), 16)
+    faces = to_cube(Source("latlong", np.full((64, 128, 3), 2.5, np.float32)), 16)
     np.testing.assert_allclose(faces, 2.5, rtol=1e-6)
-    np.testing.assert_allclose(to_latlong("cube", faces, 64), 2.5, rtol=1e-6)
+    np.testing.assert_allclose(to_latlong(Source("cube", faces), 64), 2.5, rtol=1e-6)

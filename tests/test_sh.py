@@ -7,6 +7,7 @@ import pytest
 
 from envbake.sphere import geometry as g
 from envbake.lighting import harmonics as sh
+from envbake.sphere.resample import Source
 
 import naive
 from conftest import direction_coded
@@ -58,7 +59,7 @@ def test_projection_matches_naive_quadrature(bands):
     rng = np.random.default_rng(2)
     img = rng.uniform(0, 1, (32, 64, 3)).astype(np.float32)
     img[5, 9] = 5000
-    got = sh.project("latlong", img, bands)
+    got = sh.project(Source("latlong", img), bands)
     want = naive.sh_project(img, _basis(bands))
     assert np.abs(got - want).max() <= 1e-5 * np.abs(want[0]).max()
     # the basis in the naive projection is the SPEC's printed one for 3 bands
@@ -70,10 +71,10 @@ def test_projection_matches_naive_quadrature(bands):
 def test_white_furnace():
     L = 2.0
     img = np.full((256, 512, 3), L, np.float32)
-    c = sh.project("latlong", img, 3)
+    c = sh.project(Source("latlong", img), 3)
     assert c[0] == pytest.approx([math.sqrt(4 * math.pi) * L] * 3, rel=1e-9)
     assert np.abs(c[1:]).max() < 1e-4 * c[0, 0]
-    cube = sh.project("cube", np.full((6, 32, 32, 3), L, np.float32), 3)
+    cube = sh.project(Source("cube", np.full((6, 32, 32, 3), L, np.float32)), 3)
     assert cube[0] == pytest.approx([math.sqrt(4 * math.pi) * L] * 3, rel=1e-9)
     assert np.abs(cube[1:]).max() < 1e-6
     irr = sh.evaluate_cube(sh.irradiance_coefficients(cube, {"kind": "none"}), 8)
@@ -84,7 +85,7 @@ def test_linear_environment_is_reproduced_exactly():
     a, b = 0.7, np.array([0.3, -0.2, 0.25])
     d = g.latlong_directions(512, 256)
     img = (a + d @ b)[..., None].repeat(3, -1).astype(np.float32)
-    c = sh.project("latlong", img, 3)
+    c = sh.project(Source("latlong", img), 3)
     irr = sh.evaluate_cube(sh.irradiance_coefficients(c, {"kind": "none"}), 16)
     n = g.cube_directions(16)
     want = a + (2.0 / 3.0) * (n @ b)
@@ -107,12 +108,12 @@ def test_small_disc_against_closed_form_lobe():
     n = g.cube_directions(8)
     cosg = n @ direction
     # exact: a small disc lights like a point of the same energy, E/pi = energy cos+ / pi
-    exact = sh.exact_irradiance("latlong", img, 8, source_size=256)[..., 0]
+    exact = sh.exact_irradiance(Source("latlong", img), 8, source_size=256)[..., 0]
     lit = cosg > 0.1
     np.testing.assert_allclose(exact[lit], energy * cosg[lit] / math.pi, rtol=0.02)
     assert np.abs(exact[cosg < -0.1]).max() == 0
     # SH, 3 bands: (energy/pi) sum_l A_l (2l+1)/(4pi) P_l(cos), the truncated lobe
-    c = sh.project("latlong", img, 3)
+    c = sh.project(Source("latlong", img), 3)
     got = sh.evaluate_cube(sh.irradiance_coefficients(c, {"kind": "none"}), 8)[..., 0]
     A = sh.cosine_lobe(3)
     want = sum(A[l] * (2 * l + 1) / (4 * math.pi) * np.polynomial.legendre.legval(cosg, [0] * l + [1])
@@ -129,21 +130,21 @@ def test_sh_of_rotated_environment_is_rotated_sh():
     dirs = rng.normal(size=(400, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     M = np.linalg.lstsq(sh.sh_basis(3, dirs), sh.sh_basis(3, R(dirs)), rcond=None)[0]
-    np.testing.assert_allclose(sh.project("latlong", rotated, 3), M.T @ sh.project("latlong", img, 3),
+    np.testing.assert_allclose(sh.project(Source("latlong", rotated), 3), M.T @ sh.project(Source("latlong", img), 3),
                                atol=1e-9)
 
 
 def test_latlong_and_cube_inputs_agree():
     img = direction_coded(g.latlong_directions(512, 256))
     faces = direction_coded(g.cube_directions(128))
-    np.testing.assert_allclose(sh.project("cube", faces, 3), sh.project("latlong", img, 3), atol=2e-4)
+    np.testing.assert_allclose(sh.project(Source("cube", faces), 3), sh.project(Source("latlong", img), 3), atol=2e-4)
 
 
 def test_exact_method_matches_brute_force():
     rng = np.random.default_rng(5)
     img = rng.uniform(0, 1, (32, 64, 3)).astype(np.float32)
     img[3, 40] = 300
-    got = sh.exact_irradiance("latlong", img, 4)
+    got = sh.exact_irradiance(Source("latlong", img), 4)
     want = naive.clamped_cosine_irradiance(img, g.cube_directions(4))
     np.testing.assert_allclose(got, want, rtol=1e-5)
 
@@ -160,7 +161,7 @@ def test_auto_window_makes_a_sun_sky_non_negative():
     from envbake.pipeline.inputs import load_environment
     from conftest import DATA
     env = load_environment(f"{DATA}/sky_sun.hdr")
-    c = sh.project(env.kind, env.pixels, 3)
+    c = sh.project(env, 3)
     assert sh.min_irradiance(c, {"kind": "none"}) < 0         # plain SH rings below zero
     win = sh.auto_window(c)
     assert win["kind"] == "hann" and 0 < win["strength"] < 3
@@ -232,7 +233,10 @@ def test_irradiance_command_sh_and_exact(run, tmp_path):
         r = run("irradiance", f"{DATA}/direction.exr", "-o", out, "--size", 16, "--method", method,
                 "--format", "rgba32f", "--window", "none")
         assert r.exit_code == 0, r.stderr
-        np.testing.assert_allclose(load_environment(out).pixels, want, atol=3e-3)
+        env = load_environment(out)              # OpenEXR's faces, at OpenEXR's directions
+        assert env.lattice == "exr"
+        np.testing.assert_allclose(env.pixels, 0.5 + (1.0 / 3.0) * g.cube_directions(16, "exr"),
+                                   atol=3e-3)
     js = tmp_path / "sh.json"
     run("sh", f"{DATA}/direction.exr", "-o", js, "--window", "none")
     out = tmp_path / "from_sh.dds"

@@ -13,6 +13,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from ..errors import InputError, OutputError, UsageError
+from . import exr_header
 from .atomic import atomic_target
 from .limits import check_dimensions
 from .ranges import fit_levels
@@ -27,7 +28,7 @@ class ImageFile:
     format: str                  # OpenImageIO's format name: openexr, hdr, png, ...
     pixel_type: str              # half, float, uint8 ...
     channels: tuple
-    texture_format: str          # OpenImageIO's name for OpenEXR's envmap attribute, or ""
+    envmap: str                  # OpenEXR's envmap attribute: None, latlong, cube, unknown value N
     attributes: dict
     mips: list = field(default_factory=list)
 
@@ -37,7 +38,7 @@ class ImageFile:
 
     @property
     def cube_env(self):
-        return self.texture_format == CUBE_TEXTUREFORMAT
+        return self.envmap == "cube"
 
 
 def _attributes(spec):
@@ -112,10 +113,11 @@ def _read_open(inp, path, all_levels, c_messages):
     spec = inp.spec()
     if spec.deep:
         raise InputError(f"{path}: deep (multi-sample) images are not environment maps")
-    image = ImageFile(path=path, format=_text(inp.format_name, "?"),
+    format_name = _text(inp.format_name, "?")
+    image = ImageFile(path=path, format=format_name,
                       pixel_type=_text(lambda: str(spec.format), "?"),
                       channels=tuple(_text(lambda: tuple(spec.channelnames), ())),
-                      texture_format=_text(lambda: spec.get_string_attribute("textureformat")),
+                      envmap=exr_header.envmap(path) if format_name == "openexr" else None,
                       attributes=_attributes(spec))
     sub = 0
     while True:

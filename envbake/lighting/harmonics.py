@@ -22,7 +22,8 @@ from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL, SH_MAX_BANDS
 from ..errors import UsageError
-from ..sphere.geometry import cube_directions, cube_solid_angles, face_direction, latlong_direction
+from ..sphere.geometry import (apply_frame, cube_directions, cube_solid_angles, latlong_direction,
+                               lattice_code, texel_direction)
 
 BASIS_SENTENCE = ("real, orthonormal, no Condon-Shortley phase, ordered by band l then m = -l..l; "
                   "Y00 = 0.282095, Y1-1 = 0.488603 y, Y10 = 0.488603 z, Y11 = 0.488603 x, "
@@ -86,7 +87,7 @@ def _basis_kernel(bands, K, dirs):
 
 
 @njit(**NJIT_PARALLEL)
-def _project_latlong(img, bands, K):
+def _project_latlong(img, bands, K, frame):
     h, w = img.shape[0], img.shape[1]
     nk = bands * bands
     partial = np.zeros((h, nk, 3))
@@ -98,6 +99,7 @@ def _project_latlong(img, bands, K):
         v = (j + 0.5) / h
         for i in range(w):
             x, y, z = latlong_direction((i + 0.5) / w, v)
+            x, y, z = apply_frame(frame, x, y, z)
             sh_eval(bands, K, x, y, z, y_row)
             for k in range(nk):
                 f = y_row[k] * omega
@@ -108,7 +110,7 @@ def _project_latlong(img, bands, K):
 
 
 @njit(**NJIT_PARALLEL)
-def _project_cube(faces, omega, bands, K):
+def _project_cube(faces, lattice, omega, bands, K, frame):
     n = faces.shape[1]
     nk = bands * bands
     partial = np.zeros((6 * n, nk, 3))
@@ -116,9 +118,9 @@ def _project_cube(faces, omega, bands, K):
         face = fj // n
         j = fj % n
         y_row = np.empty(nk)
-        tc = 2.0 * (j + 0.5) / n - 1.0
         for i in range(n):
-            x, y, z = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
+            x, y, z = texel_direction(lattice, face, i, j, n)
+            x, y, z = apply_frame(frame, x, y, z)
             sh_eval(bands, K, x, y, z, y_row)
             for k in range(nk):
                 f = y_row[k] * omega[j, i]
@@ -128,20 +130,30 @@ def _project_cube(faces, omega, bands, K):
     return partial
 
 
+def _frame_of(env):
+    frame = getattr(env, "frame", None)
+    return np.eye(3) if frame is None else np.ascontiguousarray(frame, np.float64)
+
+
 def check_bands(bands):
     if not 1 <= bands <= SH_MAX_BANDS:
         raise UsageError(f"--bands {bands} is out of range; use 1 to {SH_MAX_BANDS}")
 
 
-def project(env_kind, pixels, bands=3):
-    """Radiance coefficients L_lm, shape (bands^2, 3), of a latlong or cube environment."""
+def project(env, bands=3):
+    """Radiance coefficients L_lm in the world frame, shape (bands^2, 3), of an environment
+    (latlong or cube on any lattice, through its frame), each texel weighted by its exact
+    solid angle."""
     check_bands(bands)
     K = normalisation(bands)
-    img = np.ascontiguousarray(pixels, np.float32)
-    if env_kind == "cube":
-        partial = _project_cube(img, cube_solid_angles(img.shape[1]), bands, K)
+    img = np.ascontiguousarray(env.pixels, np.float32)
+    frame = _frame_of(env)
+    if env.kind == "cube":
+        lattice = getattr(env, "lattice", "gl")
+        partial = _project_cube(img, lattice_code(lattice), cube_solid_angles(img.shape[1], lattice),
+                                bands, K, frame)
     else:
-        partial = _project_latlong(img, bands, K)
+        partial = _project_latlong(img, bands, K, frame)
     # rows summed here, in a fixed order, so the result does not depend on the thread count
     return partial.sum(axis=0)
 
@@ -234,10 +246,10 @@ def resolve_window(radiance, kind, strength=None):
     return {"kind": kind, "strength": float(strength)}
 
 
-def evaluate_cube(coefficients, size):
+def evaluate_cube(coefficients, size, lattice="gl"):
     """Evaluate coefficients (bands^2, 3) at every texel of a cube: (6, size, size, 3)."""
     bands = int(round(math.sqrt(coefficients.shape[0])))
-    basis = sh_basis(bands, cube_directions(size))
+    basis = sh_basis(bands, cube_directions(size, lattice))
     return np.ascontiguousarray(basis @ coefficients, np.float32)
 
 
@@ -266,13 +278,16 @@ def _cosine_convolve(out_dirs, src_dirs, src_energy):
     return out
 
 
-def exact_irradiance(env_kind, pixels, size, source_size=64):
-    """Irradiance cube (E/pi) by direct clamped-cosine convolution of the environment, after
-    exact (energy-keeping) 2x2 reductions to at most `source_size` per face (or 4x width)."""
+def exact_irradiance(env, size, lattice="gl", source_size=64):
+    """Irradiance cube (E/pi) on `lattice` by direct clamped-cosine convolution of the
+    environment, after exact (energy-keeping) 2x2 reductions to at most `source_size` per
+    face (or 4x that in width); an OpenEXR cube is first area-resampled to the 'gl' lattice."""
     from ..sphere.geometry import latlong_directions, latlong_solid_angles
-    from ..sphere.resample import downsample_cube, downsample_latlong
-    img = np.ascontiguousarray(pixels, np.float32)
-    if env_kind == "cube":
+    from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
+    img = np.ascontiguousarray(env.pixels, np.float32)
+    if env.kind == "cube":
+        if getattr(env, "lattice", "gl") == "exr":
+            img = to_cube(Source("cube", img, "exr"), 1 << (img.shape[1].bit_length() - 1))
         while img.shape[1] > source_size and img.shape[1] % 2 == 0:
             img = downsample_cube(img)
         dirs = cube_directions(img.shape[1]).reshape(-1, 3)
@@ -283,6 +298,8 @@ def exact_irradiance(env_kind, pixels, size, source_size=64):
         h, w = img.shape[:2]
         dirs = latlong_directions(w, h).reshape(-1, 3)
         omega = np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1)
+    dirs = dirs @ _frame_of(env).T
     energy = img.reshape(-1, 3).astype(np.float64) * omega[:, None]
-    out = _cosine_convolve(cube_directions(size).reshape(-1, 3), np.ascontiguousarray(dirs), energy)
+    out = _cosine_convolve(cube_directions(size, lattice).reshape(-1, 3), np.ascontiguousarray(dirs),
+                           energy)
     return out.reshape(6, size, size, 3)

@@ -35,16 +35,19 @@ C(alpha) = integral D(h)(n.l)+ dl = 4 integral_0^{1/(1+a^2)} (2 c(u) - 1) du wit
 sampling map c(u) = cos^2 theta_h = (1 - u)/(1 + (a^2 - 1) u), by quadrature.
 """
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
 
 from .brdf import d_ggx
+from .colour import luminance_weights
 from ..config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
-from ..sphere.geometry import (cube_directions, cube_solid_angles, directions_to_face, face_direction,
-                       latlong_solid_angles)
-from ..sphere.resample import cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
+from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_solid_angles,
+                               directions_to_face, directions_to_texel, latlong_solid_angles,
+                               lattice_code, texel_cells, texel_direction)
+from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
 from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
 HOT_RATIO = 64.0        # texels brighter than this times the mean luminance are points
@@ -99,11 +102,12 @@ def sample_set(alpha, samples, source_size, top_lod):
 
 # --------------------------------------------------------------------------- hot texels
 
-def _texel_points(kind, shape, index, sub=1):
-    """Directions (len(index) * sub^2, 3) of a sub x sub grid of points inside each texel at
-    flat `index` of a latlong or cube (texel-major), and each texel's solid angle."""
+def _texel_points(env, index, sub=1):
+    """World directions (len(index) * sub^2, 3) of a sub x sub grid of points inside each
+    texel at flat `index` of an environment (texel-major), and each texel's solid angle."""
     offsets = (np.arange(sub) + 0.5) / sub
-    if kind == "latlong":
+    shape = env.pixels.shape
+    if env.kind == "latlong":
         h, w = shape[:2]
         row, col = np.divmod(index, w)
         u = (col[:, None, None] + offsets[None, None, :]) / w
@@ -112,34 +116,29 @@ def _texel_points(kind, shape, index, sub=1):
         theta = v * math.pi
         d = np.stack(np.broadcast_arrays(np.sin(theta) * np.sin(phi), np.cos(theta),
                                          -np.sin(theta) * np.cos(phi)), -1)
-        return d.reshape(-1, 3), latlong_solid_angles(w, h)[row]
-    from ..sphere.geometry import FACE_BASIS
+        return env.to_world(d.reshape(-1, 3)), latlong_solid_angles(w, h)[row]
+    lattice = getattr(env, "lattice", "gl")
     n = shape[1]
     face, rest = np.divmod(index, n * n)
     row, col = np.divmod(rest, n)
-    sc = 2.0 * (col[:, None, None] + offsets[None, None, :]) / n - 1.0
-    tc = 2.0 * (row[:, None, None] + offsets[None, :, None]) / n - 1.0
-    b = FACE_BASIS[face]
+    lo, hi = texel_cells(n, lattice)
+    sc = lo[col][:, None, None] + (hi - lo)[col][:, None, None] * offsets[None, None, :]
+    tc = lo[row][:, None, None] + (hi - lo)[row][:, None, None] * offsets[None, :, None]
+    b = (FACE_BASIS if lattice == "gl" else EXR_BASIS)[face]
     d = b[:, None, None, 0] + sc[..., None] * b[:, None, None, 1] + tc[..., None] * b[:, None, None, 2]
     d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    return d.reshape(-1, 3), cube_solid_angles(n)[row, col]
+    return env.to_world(d.reshape(-1, 3)), cube_solid_angles(n, lattice)[row, col]
 
 
-def _mean_luminance(kind, lum):
-    if kind == "latlong":
-        h, w = lum.shape
-        return float((lum.sum(axis=1, dtype=np.float64) * latlong_solid_angles(w, h)).sum() / (4 * math.pi))
-    n = lum.shape[1]
-    return float((lum.sum(axis=0, dtype=np.float64) * cube_solid_angles(n)).sum() / (4 * math.pi))
-
-
-def split_hot(kind, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_SUBPOINTS):
-    """(residual pixels, hot directions (M, 3), hot energies (M, 3)): L = L_res + L_hot with
-    L_res = L min(1, T/Y), T = ratio x mean luminance (raised to keep at most max_hot texels).
-    Each hot texel is sub x sub points sharing its energy, so that splatting them into a cube
-    of about the same resolution covers texels evenly."""
+def split_hot(env, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_SUBPOINTS):
+    """(residual pixels, hot world directions (M, 3), hot energies (M, 3)) of the texels of
+    `env` (with `pixels` in place of its own): L = L_res + L_hot with L_res = L min(1, T/Y),
+    T = ratio x mean luminance (raised to keep at most max_hot texels). Each hot texel is
+    sub x sub points sharing its energy, so that splatting them into a cube of about the same
+    resolution covers texels evenly."""
     lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
-    threshold = ratio * _mean_luminance(kind, lum)
+    omega = env.solid_angles()
+    threshold = ratio * float((lum * omega).sum(dtype=np.float64) / (4 * math.pi))
     flat = lum.reshape(-1)
     if threshold <= 0:
         return pixels, np.zeros((0, 3)), np.zeros((0, 3))
@@ -153,21 +152,21 @@ def split_hot(kind, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT
     residual = pixels.reshape(-1, 3).copy()
     hot_radiance = residual[hot].astype(np.float64) * (1.0 - scale[:, None])
     residual[hot] *= scale[:, None]
-    dirs, omega = _texel_points(kind, pixels.shape, hot, sub)
-    energy = np.repeat(hot_radiance * (omega / (sub * sub))[:, None], sub * sub, axis=0)
+    dirs, texel_omega = _texel_points(env, hot, sub)
+    energy = np.repeat(hot_radiance * (texel_omega / (sub * sub))[:, None], sub * sub, axis=0)
     return residual.reshape(pixels.shape), dirs, energy
 
 
-def splat_points(dirs, energy, n):
-    """A cube (6, n, n, 3) holding each point's energy over the solid angle of the texel its
-    direction falls in: the radiance that keeps the energy exactly."""
+def splat_points(dirs, energy, n, lattice="gl"):
+    """A cube (6, n, n, 3) on `lattice` holding each point's energy over the solid angle of
+    the texel nearest its direction: the radiance that keeps the energy exactly."""
     out = np.zeros((6, n, n, 3), np.float32)
     if dirs.shape[0]:
-        face, sc, tc = directions_to_face(dirs)
-        col = np.clip(((sc + 1) * 0.5 * n).astype(np.int64), 0, n - 1)
-        row = np.clip(((tc + 1) * 0.5 * n).astype(np.int64), 0, n - 1)
+        face, fx, fy = directions_to_texel(dirs, n, lattice)
+        col = np.clip(np.floor(fx + 0.5).astype(np.int64), 0, n - 1)
+        row = np.clip(np.floor(fy + 0.5).astype(np.int64), 0, n - 1)
         acc = np.zeros((6, n, n, 3))
-        np.add.at(acc, (face, row, col), energy / cube_solid_angles(n)[row, col][:, None])
+        np.add.at(acc, (face, row, col), energy / cube_solid_angles(n, lattice)[row, col][:, None])
         out += acc.astype(np.float32)
     return out
 
@@ -230,7 +229,7 @@ def lobe_sum(rx, ry, rz, dirs, values, alpha):
 
 
 @njit(**NJIT_PARALLEL)
-def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
+def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
                      p_dirs, p_energy, alpha):
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
@@ -241,9 +240,8 @@ def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
     for fj in prange(nf * n):
         face = face0 + fj // n
         j = fj % n
-        tc = 2.0 * (j + 0.5) / n - 1.0
         for i in range(n):
-            rx, ry, rz = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
+            rx, ry, rz = texel_direction(lattice, face, i, j, n)
             t, b = tangent_frame(rx, ry, rz)
             a0 = 0.0
             a1 = 0.0
@@ -265,7 +263,7 @@ def _prefilter_faces(n, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_faces(n, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
+def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
     """P(r) summed over the texels of a coarse source mip: sum L_j omega_j w / sum omega_j w,
     w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (energies
     already divided by C(alpha))."""
@@ -274,9 +272,8 @@ def _direct_faces(n, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha
     for fj in prange(nf * n):
         face = face0 + fj // n
         j = fj % n
-        tc = 2.0 * (j + 0.5) / n - 1.0
         for i in range(n):
-            rx, ry, rz = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, tc)
+            rx, ry, rz = texel_direction(lattice, face, i, j, n)
             a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
             h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
             out[fj // n, j, i, 0] = a0 / wsum + h0
@@ -333,11 +330,51 @@ def default_source_size(env):
     return int(min(MAX_SOURCE_SIZE, max(16, 2 ** int(math.log2(max(1, width // 4))))))
 
 
-def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, source_size=None,
-                          clamp=None, progress=None):
-    """The specular mip chain of `env`: a list of (6, n, n, 3) float32, level i holding
-    perceptual roughness i/(L-1). progress(level, done_faces, total_faces) is called between
-    chunks of work."""
+@dataclass
+class Split:
+    """An environment split for prefiltering: the residual (luminance at most the hot
+    threshold) as a 'gl' cube pyramid in the world frame, and the hot texels as points."""
+    pyramid: list            # [(6, m, m, 3), ...] from source_size down to 1
+    hot_dirs: np.ndarray     # (M, 3) world directions
+    hot_energy: np.ndarray   # (M, 3) radiance x solid angle
+    weights: np.ndarray      # luminance weights of the colour space
+
+    def level0(self, big_cube, size, lattice):
+        """Level 0 (the environment itself) on `lattice`: the residual area-resampled, the hot
+        points splatted with their exact energy."""
+        if lattice == "gl":
+            return reduce_cube(big_cube + splat_points(self.hot_dirs, self.hot_energy, big_cube.shape[1]),
+                               size)
+        return (to_cube(Source("cube", big_cube), size, lattice)
+                + splat_points(self.hot_dirs, self.hot_energy, size, lattice))
+
+    def points(self, alpha):
+        """Hot points merged into clusters much smaller than the lobe, energies divided by
+        C(alpha), with a zero fourth column (lobe_sum's layout)."""
+        dirs, energy = cluster_points(self.hot_dirs, self.hot_energy, self.weights, alpha / 8.0)
+        return dirs, np.concatenate([energy / normalisation(alpha), np.zeros((len(energy), 1))], 1)
+
+
+def split_environment(env, size, source_size, clamp=None):
+    """(Split, the residual cube at max(size, source_size)): one reprojection of the residual
+    at the larger of the two sizes, whose bright spots are the hot points."""
+    weights = luminance_weights(env.colour_space)
+    pixels = env.pixels
+    if clamp is not None:
+        if not clamp > 0:
+            raise UsageError(f"--clamp {clamp} must be a positive luminance")
+        lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
+        pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
+    residual, hot_dirs, hot_energy = split_hot(env, pixels, weights)
+    big = max(size, source_size)
+    residual_cube = to_cube(Source(env.kind, residual, env.lattice, env.frame), big, max_density=1)
+    del residual
+    pyramid = cube_pyramid(reduce_cube(residual_cube, source_size))
+    return Split(pyramid, hot_dirs, hot_energy, weights), residual_cube
+
+
+def check_prefilter_options(env, size, levels, samples, source_size):
+    """Defaults filled in and checked: (levels, samples, source_size)."""
     levels = default_levels(size) if levels is None else levels
     check_options(size, levels)
     samples = DEFAULT_SAMPLES if samples is None else samples
@@ -346,49 +383,50 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
     source_size = default_source_size(env) if source_size is None else source_size
     if source_size < 1 or source_size & (source_size - 1) or source_size > 4096:
         raise UsageError(f"--source-size {source_size} is not a power of two from 1 to 4096")
-    weights = env.luminance_weights()
-    pixels = env.pixels
-    if clamp is not None:
-        if not clamp > 0:
-            raise UsageError(f"--clamp {clamp} must be a positive luminance")
-        lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
-        pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
-    # One reprojection of the residual at the larger of the two sizes; the hot texels are
-    # splatted (energy exact) into level 0 and kept as points for the other levels.
-    residual, hot_dirs, hot_energy = split_hot(env.kind, pixels, weights)
-    big = max(size, source_size)
-    residual_cube = to_cube(env.kind, residual, big, max_density=1)   # its bright spots are the points
-    del residual
-    level0 = residual_cube + splat_points(hot_dirs, hot_energy, big)
-    chain = [reduce_cube(level0, size)]
+    return levels, samples, source_size
+
+
+def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress=None, level=0):
+    """One level of face n at alpha: direct sums over a coarse mip for wide lobes, filtered
+    importance sampling of the pyramid for narrow ones, the hot points exactly."""
+    p_dirs, p_energy = split.points(alpha)
+    code = lattice_code(lattice)
+    direct, m = level_method(n, alpha, source_size)
+    if direct:
+        mip = split.pyramid[int(math.log2(source_size // m))]
+        src_dirs = cube_directions(m).reshape(-1, 3)
+        omega = np.broadcast_to(cube_solid_angles(m), (6, m, m)).reshape(-1, 1)
+        src = np.concatenate([mip.reshape(-1, 3) * omega, omega], axis=1)
+    else:
+        s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size, float(len(split.pyramid) - 1))
+    faces = []
+    for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
+        if direct:
+            faces.append(_direct_faces(n, code, face, face + 1, src_dirs, src, p_dirs, p_energy, alpha))
+        else:
+            faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
+                                          p_dirs, p_energy, alpha))
+        if progress:
+            progress(level, face + 1, 6)
+    return np.concatenate(faces)
+
+
+def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, source_size=None,
+                          clamp=None, progress=None, lattice="gl"):
+    """The specular mip chain of `env` in the world frame: a list of (6, n, n, 3) float32 on
+    `lattice`, level i holding perceptual roughness i/(L-1). progress(level, done_faces,
+    total_faces) is called between chunks of work."""
+    levels, samples, source_size = check_prefilter_options(env, size, levels, samples, source_size)
+    lattice_code(lattice)
+    split, residual_cube = split_environment(env, size, source_size, clamp)
+    chain = [split.level0(residual_cube, size, lattice)]
+    del residual_cube
     if progress:
         progress(0, 6, 6)
     if levels == 1:
         return chain
-    pyramid = cube_pyramid(reduce_cube(residual_cube, source_size))
-    pyr, offsets, sizes = pad_pyramid(pyramid)
-    top_lod = float(len(pyramid) - 1)
+    pyr = pad_pyramid(split.pyramid)
     for level, roughness in enumerate(roughness_of_levels(levels)[1:], start=1):
-        alpha = roughness * roughness
-        n = max(1, size >> level)
-        p_dirs, p_energy = cluster_points(hot_dirs, hot_energy, weights, alpha / 8.0)
-        p_energy = np.concatenate([p_energy / normalisation(alpha), np.zeros((len(p_energy), 1))], 1)
-        direct, m = level_method(n, alpha, source_size)
-        if direct:
-            mip = pyramid[int(math.log2(source_size // m))]
-            src_dirs = cube_directions(m).reshape(-1, 3)
-            omega = np.broadcast_to(cube_solid_angles(m), (6, m, m)).reshape(-1, 1)
-            src = np.concatenate([mip.reshape(-1, 3) * omega, omega], axis=1)
-        else:
-            s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size, top_lod)
-        faces = []
-        for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
-            if direct:
-                faces.append(_direct_faces(n, face, face + 1, src_dirs, src, p_dirs, p_energy, alpha))
-            else:
-                faces.append(_prefilter_faces(n, face, face + 1, s_dirs, s_nol, s_lod, pyr,
-                                              offsets, sizes, p_dirs, p_energy, alpha))
-            if progress:
-                progress(level, face + 1, 6)
-        chain.append(np.concatenate(faces))
+        chain.append(accurate_level(split, max(1, size >> level), lattice, roughness * roughness,
+                                    samples, source_size, pyr, progress, level))
     return chain

@@ -73,6 +73,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     levels = default_levels(size) if levels is None else levels
     ext = f".{format}"
     lut_name = "brdf_lut" + ext
+    lattice = "exr" if format == "exr" else "gl"
     refuse_inputs([os.path.join(out_dir, name) for name in
                    ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json")],
                   inputs)
@@ -87,12 +88,14 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         c = sh(env, bands=bands, window=window, strength=strength)
         coefficients.append(c)
         if irradiance_method == "sh":
-            irradiance_cubes.append([irradiance(size=irradiance_size, coefficients=c)])
+            irradiance_cubes.append([irradiance(size=irradiance_size, coefficients=c, lattice=lattice)])
         else:
-            irradiance_cubes.append([irradiance(env, size=irradiance_size, method=irradiance_method)])
+            irradiance_cubes.append([irradiance(env, size=irradiance_size, method=irradiance_method,
+                                                lattice=lattice)])
         callback = (lambda level, done, total, p=path: progress(p, level, done, total)) if progress else None
         specular_cubes.append(prefilter(env, size=size, levels=levels, samples=samples,
-                                        source_size=source_size, clamp=clamp, progress=callback))
+                                        source_size=source_size, clamp=clamp, progress=callback,
+                                        lattice=lattice))
         del env
     lut = brdf_lut(size=lut_size, samples=lut_samples, multiscatter=multiscatter, cloth=cloth)
 
@@ -104,10 +107,11 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
     parts = [{"envbake:source": p} for p in inputs]
     write_cube(os.path.join(out_dir, "irradiance" + ext), irradiance_cubes, cube_format, dds_header,
-               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts)
+               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice)
     write_cube(os.path.join(out_dir, "specular" + ext), specular_cubes, cube_format, dds_header,
                dict(common, **{"envbake:kind": "GGX prefiltered specular",
-                               "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts)
+                               "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts,
+               lattice)
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
 
     pixel_format = cube_format if format == "dds" else exr_pixel_type(cube_format)

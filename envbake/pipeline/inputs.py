@@ -8,11 +8,12 @@ import os
 
 import numpy as np
 
-from ..environment import Environment
+from ..sphere.environment import Environment
 from ..errors import InputError
 from ..io import dds, images, layouts
 from ..lighting import colour
 from ..sphere.geometry import FACE_SHORT
+from ..sphere.resample import from_openexr_latlong
 
 log = logging.getLogger("envbake")
 
@@ -66,7 +67,10 @@ def _environment_from_image(img, source):
 
 
 def read_raw(path):
-    """(kind, pixels, layout) of any supported environment file, without validation."""
+    """(kind, pixels, layout, lattice) of any supported environment file, without
+    validation of its texels. OpenEXR files mean what OpenEXR says: a cube env map holds
+    OpenEXR's faces ('exr' lattice), a latlong env map OpenEXR's latlong (resampled once onto
+    envbake's); other images are latlongs, crosses or strips by their aspect ratio."""
     path = os.fspath(path)
     if "{face}" in path:
         faces = []
@@ -77,32 +81,67 @@ def read_raw(path):
                 raise InputError(f"{name}: face is {img.shape[1]}x{img.shape[0]}; all six faces "
                                  "must be square and of one size")
             faces.append(as_rgb(img))
-        return "cube", np.stack(faces), "faces"
+        return ("cube", np.stack(faces), "faces", "gl")
     if extension(path) == ".dds":
         d = dds.read_dds(path)
         if d.cube:
-            return "cube", as_rgb(d.levels[0][:6]), "dds-cube"
-        return _environment_from_image(as_rgb(d.levels[0][0]), path)
+            return ("cube", as_rgb(d.levels[0][:6]), "dds-cube", "gl")
+        return _environment_from_image(as_rgb(d.levels[0][0]), path) + ("gl",)
     img = images.read_image(path)
     pixels = as_rgb(img.pixels)
-    if img.cube_env:
+    if img.envmap == "cube":
         n = pixels.shape[1]
         if pixels.shape[0] != 6 * n:
-            raise InputError(f"{path}: an OpenEXR cube env map must be a 1x6 strip of faces, "
-                             f"not {pixels.shape[1]}x{pixels.shape[0]}")
-        return "cube", pixels.reshape(6, n, n, 3), "exr-cube"
-    return _environment_from_image(pixels, path)
+            raise InputError(f"{path}: an OpenEXR cube env map (envmap = cube) must be a 1x6 "
+                             f"strip of square faces, and its data window is "
+                             f"{pixels.shape[1]}x{pixels.shape[0]}")
+        return ("cube", pixels.reshape(6, n, n, 3), "exr-cube", "exr")
+    if img.envmap == "latlong":
+        kind, pixels, layout = _environment_from_image(pixels, path)
+        if kind != "latlong":
+            raise InputError(f"{path}: an OpenEXR latlong env map (envmap = latlong) must be "
+                             f"2:1, not {pixels.shape[1]}x{pixels.shape[0]}")
+        return ("latlong", from_openexr_latlong(pixels), "exr-latlong", "gl")
+    if img.envmap is not None:
+        raise InputError(f"{path}: OpenEXR envmap attribute has an {img.envmap}; OpenEXR "
+                         "defines 0 (latlong) and 1 (cube); fix or remove the attribute")
+    return _environment_from_image(pixels, path) + ("gl",)
 
 
 def load_environment(path, sanitize=False, input_space=None, working_space=None):
     """Read an environment map: latlong .exr/.hdr, a cross or strip image, an OpenEXR cube env
     map, a DDS cube map or 2D texture, or six face files given as a pattern with '{face}'
     (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB)."""
-    kind, pixels, layout = read_raw(path)
+    kind, pixels, layout, lattice = read_raw(path)
     pixels = sanitize_pixels(pixels, os.fspath(path), sanitize)
     pixels = colour.convert(pixels, input_space, working_space)
     if input_space is not None or working_space is not None:
         pixels = np.maximum(pixels, 0)       # out-of-gamut colours have no negative radiance
     return Environment(kind=kind, pixels=np.ascontiguousarray(pixels, np.float32),
                        source=os.fspath(path), layout=layout,
-                       colour_space=colour.canonical_name(working_space))
+                       colour_space=colour.canonical_name(working_space), lattice=lattice)
+
+
+def read_cube_levels(path):
+    """(levels [(6, n, n, 3), ...], lattice) of a cube-map file with its MIP chain: a DDS cube
+    map (its first cube), or an OpenEXR cube env map up to its `envbake:levels` (the
+    roughness levels; the whole chain without the attribute)."""
+    path = os.fspath(path)
+    if extension(path) == ".dds":
+        d = dds.read_dds(path)
+        if not d.cube:
+            raise InputError(f"{path}: not a cube map (a 2D DDS texture)")
+        return [np.ascontiguousarray(as_rgb(lv[:6])) for lv in d.levels], "gl"
+    img = images.read_image(path, all_levels=True)
+    if img.envmap != "cube":
+        raise InputError(f"{path}: not a cube map; envbake reads cube mip chains from DDS and "
+                         "OpenEXR cube env maps (envmap = cube)")
+    count = img.attributes.get("envbake:levels")
+    count = count if isinstance(count, int) and count >= 1 else len(img.mips[0])
+    levels = []
+    for lv in img.mips[0][:count]:
+        n = lv.shape[1]
+        if lv.shape[0] != 6 * n:
+            break                        # the non-cube tail of OpenEXR's chain (1x3, 1x1)
+        levels.append(np.ascontiguousarray(as_rgb(lv).reshape(6, n, n, 3)))
+    return levels, "exr"

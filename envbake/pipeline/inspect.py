@@ -43,7 +43,7 @@ def inspect_file(path):
                 pass
         return info
     if "{face}" in path:
-        kind, pixels, layout = read_raw(path)
+        kind, pixels, layout, _ = read_raw(path)
         info.update(container="faces", format="float", layout=layout, width=pixels.shape[2],
                     height=pixels.shape[1], levels=1)
         info.update(statistics(pixels))
@@ -54,10 +54,14 @@ def inspect_file(path):
                 width=top.shape[1], height=top.shape[0], parts=len(img.mips),
                 levels=len(img.mips[0]),
                 level_sizes=[[lv.shape[1], lv.shape[0]] for lv in img.mips[0]])
-    if img.cube_env:
+    if img.envmap == "cube":
         info["layout"] = "exr-cube"
-        if "envbake:levels" in img.attributes:
-            info["roughness_levels"] = int(img.attributes["envbake:levels"])
+        if isinstance(img.attributes.get("envbake:levels"), int):
+            info["roughness_levels"] = img.attributes["envbake:levels"]
+    elif img.envmap == "latlong":
+        info["layout"] = "exr-latlong"
+    elif img.envmap is not None:
+        info["layout"] = f"envmap {img.envmap}"
     else:
         try:
             info["layout"] = layouts.detect_layout(top.shape[1], top.shape[0], path)

@@ -10,7 +10,7 @@ import numpy as np
 
 from .._version import __version__
 from ..config import IRRADIANCE_SIZE, SH_BANDS
-from ..environment import Environment
+from ..sphere.environment import Environment
 from ..errors import UsageError
 from ..io import sh_json
 from ..lighting import harmonics
@@ -57,37 +57,39 @@ class SHCoefficients:
 def sh(env, bands=SH_BANDS, window="auto", strength=None):
     """SH coefficients of an environment (Environment or path)."""
     env = environment(env)
-    radiance = harmonics.project(env.kind, env.pixels, bands)
+    radiance = harmonics.project(env, bands)
     win = harmonics.resolve_window(radiance, window, strength)
     return SHCoefficients(bands, radiance, harmonics.irradiance_coefficients(radiance, win), win,
                           env.source)
 
 
 def irradiance(env=None, size=IRRADIANCE_SIZE, method="sh", window="auto", strength=None,
-               coefficients=None, bands=SH_BANDS):
-    """Irradiance cube map E/pi, (6, size, size, 3). method 'sh' evaluates the (windowed) SH,
-    from `coefficients` when given; 'exact' convolves the environment with the clamped cosine."""
+               coefficients=None, bands=SH_BANDS, lattice="gl"):
+    """Irradiance cube map E/pi, (6, size, size, 3) on `lattice` ('gl' for DDS and KTX2,
+    'exr' for OpenEXR cubes). method 'sh' evaluates the (windowed) SH, from `coefficients`
+    when given; 'exact' convolves the environment with the clamped cosine."""
     if method == "exact":
         if env is None:
             raise UsageError("--method exact needs the environment, not only SH coefficients")
         env = environment(env)
-        return harmonics.exact_irradiance(env.kind, env.pixels, size)
+        return harmonics.exact_irradiance(env, size, lattice)
     if method != "sh":
         raise UsageError(f"--method {method!r} is not one of sh, exact")
     if coefficients is None:
         if env is None:
             raise UsageError("irradiance needs an environment or SH coefficients")
         coefficients = sh(env, bands, window, strength)
-    return harmonics.evaluate_cube(coefficients.irradiance, size)
+    return harmonics.evaluate_cube(coefficients.irradiance, size, lattice)
 
 
 def prefilter(env, size=256, levels=None, samples=None, source_size=None, clamp=None,
-              progress=None):
-    """The GGX-prefiltered specular mip chain: a list of (6, n, n, 3), level i of L holding
-    perceptual roughness i/(L-1)."""
+              progress=None, lattice="gl"):
+    """The GGX-prefiltered specular mip chain: a list of (6, n, n, 3) on `lattice`, level i
+    of L holding perceptual roughness i/(L-1)."""
     from ..lighting.specular import prefilter_environment
     return prefilter_environment(environment(env), size=size, levels=levels, samples=samples,
-                                 source_size=source_size, clamp=clamp, progress=progress)
+                                 source_size=source_size, clamp=clamp, progress=progress,
+                                 lattice=lattice)
 
 
 def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):

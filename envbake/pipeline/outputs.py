@@ -1,8 +1,10 @@
 """Cube maps, LUTs and images out, the container chosen by the file's extension.
 
 Encoding lives in io/; this module picks the container, checks that the pixel format fits
-what is written, and computes the one thing a container needs that is not a roughness level:
-the tail of an OpenEXR cube's MIP chain, which OpenEXR requires down to 1 x 1.
+what is written and that cube faces come on the container's lattice (OpenEXR's own for .exr,
+the OpenGL table for DDS and KTX2: `lattice_for`), and computes the one thing a container
+needs that is not a roughness level: the tail of an OpenEXR cube's MIP chain, which OpenEXR
+requires down to 1 x 1.
 """
 import os
 
@@ -11,7 +13,7 @@ import numpy as np
 from ..errors import UsageError
 from ..io import dds, images, layouts
 from ..io.atomic import write_bytes
-from ..sphere.resample import downsample_cube
+from ..sphere.resample import Source, to_cube
 from .inputs import extension
 
 
@@ -42,15 +44,20 @@ def exr_pixel_type(format):
     raise UsageError(f"--format {format} is a DDS format; OpenEXR holds rgba16f (half) or rgba32f (float)")
 
 
+def lattice_for(path):
+    """The lattice a cube container stores: 'exr' for OpenEXR cube env maps, else 'gl'."""
+    return "exr" if extension(path) == ".exr" else "gl"
+
+
 def exr_cube_chain(levels):
-    """The whole OpenEXR MIP chain of 1 x 6 face strips for cube levels [(6, n, n, C), ...]:
-    the given levels, then the roughest level halved (solid-angle mean) down to 1x1 faces,
-    then the non-cube tail 1x3 and 1x1 (averages of the strip above)."""
+    """The whole OpenEXR MIP chain of 1 x 6 face strips for cube levels [(6, n, n, C), ...] on
+    OpenEXR's lattice: the given levels, then the roughest level area-resampled to half the
+    face down to 1x1 faces, then the non-cube tail 1x3 and 1x1 (averages of the strip above)."""
     strips = [np.ascontiguousarray(lv.reshape(6 * lv.shape[1], lv.shape[2], lv.shape[3]))
               for lv in levels]
-    last = np.ascontiguousarray(levels[-1], np.float32)
+    last = np.ascontiguousarray(levels[-1][..., :3], np.float32)
     while last.shape[1] > 1:
-        last = downsample_cube(last)
+        last = to_cube(Source("cube", last, "exr"), last.shape[1] // 2, "exr")
         strips.append(last.reshape(6 * last.shape[1], last.shape[2], last.shape[3]))
     s = strips[-1]                                   # 6 x 1
     s3 = 0.5 * (s[0::2] + s[1::2])                   # 3 x 1
@@ -60,11 +67,18 @@ def exr_cube_chain(levels):
 
 
 def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None,
-               part_attributes=None):
+               part_attributes=None, lattice="gl"):
     """Write cube mip chains (a list of cubes, each a list of (6, n, n, C) levels) to one .dds
     (a cube map, or a cube-map array for several) or .exr (OpenEXR cube env map, one part per
-    cube). format: a DDS format, or for EXR 'half'/'float' (rgba16f -> half, rgba32f -> float)."""
+    cube). format: a DDS format, or for EXR 'half'/'float' (rgba16f -> half, rgba32f -> float).
+    `lattice` says which texel directions the faces were computed at; it must be the
+    container's (`lattice_for(path)`): envbake computes OpenEXR cubes at OpenEXR's own
+    directions rather than flipping faces made for OpenGL."""
     ext = extension(path)
+    if ext in (".dds", ".exr") and lattice != lattice_for(path):
+        raise UsageError(f"{path}: faces computed on the {lattice!r} lattice cannot go into a "
+                         f"{ext} cube, which holds the {lattice_for(path)!r} lattice; compute them "
+                         f"with lattice={lattice_for(path)!r}")
     if ext == ".dds":
         if format not in dds.WRITABLE_CUBE:
             raise UsageError(f"--format {format} cannot hold a cube map; use one of "
@@ -95,9 +109,11 @@ def write_environment(path, env, layout, size, format="rgba16f", dds_header="dx1
         width = size or (env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1])
         return write_flat(path, env.latlong(width), format, dds_header, attributes)
     n = size or (env.pixels.shape[1] if env.kind == "cube" else max(1, env.pixels.shape[1] // 4))
-    faces = env.cube(n)
     if layout == "cube":
-        return write_cube(path, [[faces]], format, dds_header, attributes)
+        lattice = lattice_for(path)
+        return write_cube(path, [[env.cube(n, lattice)]], format, dds_header, attributes,
+                          lattice=lattice)
+    faces = env.cube(n)
     if layout not in layouts.CUBE_LAYOUTS:
         raise UsageError(f"unknown layout {layout!r}; use cube, latlong, "
                          f"{', '.join(layouts.CUBE_LAYOUTS)}")

@@ -24,8 +24,9 @@ from numba import njit, prange
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import InputError
 from ..lighting.harmonics import normalisation, sh_eval
-from .inputs import as_rgb
-from ..sphere.resample import bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_latlong
+from .inputs import read_cube_levels
+from ..sphere.resample import (Source, bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_cube,
+                               to_latlong)
 
 GOLD_F0 = (1.0, 0.782, 0.344)
 DIELECTRIC_F0 = (0.04, 0.04, 0.04)
@@ -45,29 +46,6 @@ class BakeData:
 
 
 # --------------------------------------------------------------------------- inputs
-
-def _read_cube_levels(path):
-    if path.lower().endswith(".dds"):
-        from ..io.dds import read_dds
-        d = read_dds(path)
-        if not d.cube:
-            raise InputError(f"{path}: the specular output must be a cube map")
-        return [np.ascontiguousarray(as_rgb(lv[:6])) for lv in d.levels]
-    from ..io.images import read_image
-    img = read_image(path, all_levels=True)
-    try:
-        count = int(img.attributes.get("envbake:levels", len(img.mips[0])))
-    except (TypeError, ValueError):
-        count = len(img.mips[0])
-    levels = []
-    for lv in img.mips[0][:max(1, count)]:
-        n = lv.shape[1]
-        if not img.cube_env or lv.shape[0] != 6 * n:
-            raise InputError(f"{path}: the specular output must be an OpenEXR cube env map of "
-                             "1x6 face strips")
-        levels.append(np.ascontiguousarray(as_rgb(lv).reshape(6, n, n, 3)))
-    return levels
-
 
 def _read_lut(path):
     if path.lower().endswith(".dds"):
@@ -118,7 +96,9 @@ def load_bake(path):
     except (ValueError, KeyError, TypeError, IndexError, AttributeError, OverflowError) as exc:
         raise InputError(f"{manifest_path}: not an envbake manifest ({type(exc).__name__}: "
                          f"{str(exc)[:80]}); bake one with `envbake bake IN -o DIR`") from None
-    specular = _read_cube_levels(os.path.join(folder, spec_file))
+    levels, lattice = read_cube_levels(os.path.join(folder, spec_file))
+    specular = [lv if lattice == "gl" else to_cube(Source("cube", lv, lattice), lv.shape[1])
+                for lv in levels]
     lut = _read_lut(os.path.join(folder, lut_file))
     if lut.ndim != 3 or lut.shape[2] < 2:
         raise InputError(f"{os.path.join(folder, lut_file)}: a BRDF LUT needs two channels "
@@ -239,7 +219,7 @@ def level_strip(data, width):
     """Every prefiltered level as a latlong thumbnail, side by side: (h, width, 3)."""
     count = len(data.specular)
     thumb = max(2, (width // count) // 2 * 2)
-    tiles = [to_latlong("cube", np.ascontiguousarray(lv, np.float32), thumb) for lv in data.specular]
+    tiles = [to_latlong(Source("cube", np.ascontiguousarray(lv, np.float32)), thumb) for lv in data.specular]
     strip = np.zeros((thumb // 2, width, 3), np.float32)
     for i, t in enumerate(tiles):
         strip[:, i * thumb:(i + 1) * thumb] = t

@@ -10,6 +10,22 @@ World frame: right-handed, +Y up. Cube faces in the order +X, -X, +Y, -Y, +Z, -Z
 which we write as  dir = axis + sc * s_axis + tc * t_axis  with the rows of FACE_BASIS.
 Latlong (cmft's mapping): u = (1 + atan2(x, -z)/pi)/2, v = acos(y)/pi, row 0 at the top.
 
+Two lattices of cube texels (`lattice`):
+
+- 'gl': the table above at texel centres, sc = 2(i + .5)/n - 1: what OpenGL, Vulkan and
+  Direct3D sample (DDS, KTX2).
+- 'exr': OpenEXR's cube env map (ImfEnvmap.cpp, CubeMap::direction and pixelPosition), each
+  face mirrored against the table: with u = 2i/(n-1) - 1, v = 2j/(n-1) - 1 (samples on the
+  face edges, shared by neighbouring faces; u = v = 0 for n = 1), pixel (i, j) looks along
+
+      +X: ( 1, -v,  u)   -X: (-1, -v, -u)
+      +Y: ( u,  1, -v)   -Y: ( u, -1,  v)
+      +Z: (-u, -v,  1)   -Z: ( u, -v, -1)
+
+  i.e. the 'gl' faces flipped left-right for +-X and +-Z and top-bottom for +-Y. A pixel
+  stands for the part of the face nearer to it than to its neighbours (a half texel at the
+  edges, a quarter at the corners), whose solid angles sum to 4 pi.
+
 Scalar @njit functions are the building blocks of every kernel; the vectorised numpy functions
 below them serve orchestration and tests.
 """
@@ -22,6 +38,8 @@ from ..config import NJIT
 
 FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 FACE_SHORT = ("px", "nx", "py", "ny", "pz", "nz")
+LATTICES = ("gl", "exr")
+GL, EXR = 0, 1           # lattice codes inside kernels
 
 # FACE_BASIS[face] = (axis, s_axis, t_axis); the direction of (sc, tc) is axis + sc*s + tc*t.
 FACE_BASIS = np.array(
@@ -78,6 +96,92 @@ def direction_to_face(x, y, z):
 
 
 @njit(**NJIT)
+def exr_face_direction(face, u, v):
+    """Unit direction of OpenEXR's face position (u, v) in [-1, 1]^2 (see the docstring)."""
+    if face == 0:
+        x, y, z = 1.0, -v, u
+    elif face == 1:
+        x, y, z = -1.0, -v, -u
+    elif face == 2:
+        x, y, z = u, 1.0, -v
+    elif face == 3:
+        x, y, z = u, -1.0, v
+    elif face == 4:
+        x, y, z = -u, -v, 1.0
+    else:
+        x, y, z = u, -v, -1.0
+    inv = 1.0 / math.sqrt(x * x + y * y + z * z)
+    return x * inv, y * inv, z * inv
+
+
+@njit(**NJIT)
+def direction_to_exr_face(x, y, z):
+    """(face, u, v) of a direction on OpenEXR's faces (CubeMap::faceAndPixelPosition)."""
+    face, sc, tc = direction_to_face(x, y, z)
+    if face == 2 or face == 3:
+        return face, sc, -tc
+    return face, -sc, tc
+
+
+@njit(**NJIT)
+def lattice_position(lattice, i, n):
+    """Face coordinate of texel i of n: the centre 2(i + .5)/n - 1 ('gl') or OpenEXR's
+    2i/(n-1) - 1 ('exr', 0 for n = 1)."""
+    if lattice == GL:
+        return 2.0 * (i + 0.5) / n - 1.0
+    return 2.0 * i / (n - 1) - 1.0 if n > 1 else 0.0
+
+
+@njit(**NJIT)
+def texel_direction(lattice, face, i, j, n):
+    """Unit direction of texel (column i, row j) of face `face` of an n x n cube."""
+    a = lattice_position(lattice, i, n)
+    b = lattice_position(lattice, j, n)
+    if lattice == GL:
+        return face_direction(face, a, b)
+    return exr_face_direction(face, a, b)
+
+
+@njit(**NJIT)
+def direction_to_texel(lattice, x, y, z, n):
+    """(face, fx, fy): the continuous texel coordinates of a direction, texel (i, j) at
+    (fx, fy) = (i, j); within [-0.5, n - 0.5] ('gl') or [0, n - 1] ('exr')."""
+    if lattice == GL:
+        face, a, b = direction_to_face(x, y, z)
+        return face, (a + 1.0) * 0.5 * n - 0.5, (b + 1.0) * 0.5 * n - 0.5
+    face, a, b = direction_to_exr_face(x, y, z)
+    return face, (a + 1.0) * 0.5 * (n - 1), (b + 1.0) * 0.5 * (n - 1)
+
+
+@njit(**NJIT)
+def texel_cell(lattice, i, n):
+    """The interval [lo, hi] of face coordinates texel i of n stands for."""
+    if lattice == GL:
+        return 2.0 * i / n - 1.0, 2.0 * (i + 1) / n - 1.0
+    if n == 1:
+        return -1.0, 1.0
+    c = 2.0 * i / (n - 1) - 1.0
+    h = 1.0 / (n - 1)
+    return max(-1.0, c - h), min(1.0, c + h)
+
+
+@njit(**NJIT)
+def cell_direction(lattice, face, a, b):
+    """Unit direction of face coordinates (a, b) in a lattice's face frame."""
+    if lattice == GL:
+        return face_direction(face, a, b)
+    return exr_face_direction(face, a, b)
+
+
+@njit(**NJIT)
+def apply_frame(frame, x, y, z):
+    """frame @ (x, y, z): a file direction turned into the world's (Environment.frame)."""
+    return (frame[0, 0] * x + frame[0, 1] * y + frame[0, 2] * z,
+            frame[1, 0] * x + frame[1, 1] * y + frame[1, 2] * z,
+            frame[2, 0] * x + frame[2, 1] * y + frame[2, 2] * z)
+
+
+@njit(**NJIT)
 def latlong_direction(u, v):
     """Unit direction of latlong coordinates u, v in [0, 1] (inverse of direction_to_latlong)."""
     phi = (2.0 * u - 1.0) * math.pi      # atan2(x, -z)
@@ -109,22 +213,57 @@ def _area_element_scalar(x, y):
 # ---------------------------------------------------------------------------------------------
 # Vectorised versions for orchestration and tests.
 
-def texel_coords(n):
-    """Centres sc (or tc) of n texels across a face: 2(i + .5)/n - 1."""
-    return (2.0 * (np.arange(n) + 0.5) / n - 1.0)
+def lattice_code(lattice):
+    if lattice not in LATTICES:
+        raise ValueError(f"unknown cube lattice {lattice!r}; use one of {LATTICES}")
+    return LATTICES.index(lattice)
 
 
-def cube_directions(n):
-    """Unit directions of every texel centre, shape (6, n, n, 3), indexed [face, row, col]."""
-    c = texel_coords(n)
+def texel_coords(n, lattice="gl"):
+    """Face coordinates of n texels across a face: centres 2(i + .5)/n - 1 ('gl'), or
+    OpenEXR's 2i/(n-1) - 1 ('exr')."""
+    if lattice == "gl":
+        return 2.0 * (np.arange(n) + 0.5) / n - 1.0
+    return 2.0 * np.arange(n) / (n - 1) - 1.0 if n > 1 else np.zeros(1)
+
+
+# EXR_BASIS[face] = (axis, u_axis, v_axis): OpenEXR's direction of (u, v) is axis + u*u_axis + v*v_axis
+EXR_BASIS = np.array(
+    [
+        [[1, 0, 0], [0, 0, 1], [0, -1, 0]],
+        [[-1, 0, 0], [0, 0, -1], [0, -1, 0]],
+        [[0, 1, 0], [1, 0, 0], [0, 0, -1]],
+        [[0, -1, 0], [1, 0, 0], [0, 0, 1]],
+        [[0, 0, 1], [-1, 0, 0], [0, -1, 0]],
+        [[0, 0, -1], [1, 0, 0], [0, -1, 0]],
+    ],
+    dtype=np.float64,
+)
+
+
+def cube_directions(n, lattice="gl"):
+    """Unit directions of every texel, shape (6, n, n, 3), indexed [face, row, col]."""
+    c = texel_coords(n, lattice)
     sc = c[None, :, None]
     tc = c[:, None, None]
+    basis = FACE_BASIS if lattice == "gl" else EXR_BASIS
     out = np.empty((6, n, n, 3))
     for face in range(6):
-        axis, s, t = FACE_BASIS[face]
+        axis, s, t = basis[face]
         d = axis + sc * s + tc * t
         out[face] = d / np.linalg.norm(d, axis=-1, keepdims=True)
     return out
+
+
+def texel_cells(n, lattice="gl"):
+    """(lo, hi): the interval of face coordinates each of n texels stands for."""
+    if lattice == "gl":
+        e = 2.0 * np.arange(n + 1) / n - 1.0
+        return e[:-1], e[1:]
+    if n == 1:
+        return np.array([-1.0]), np.array([1.0])
+    c = texel_coords(n, lattice)
+    return np.maximum(-1.0, c - 1.0 / (n - 1)), np.minimum(1.0, c + 1.0 / (n - 1))
 
 
 def latlong_directions(width, height):
@@ -163,11 +302,22 @@ def _area_element(x, y):
     return np.arctan2(x * y, np.sqrt(x * x + y * y + 1.0))
 
 
-def cube_solid_angles(n):
-    """Exact solid angle of every texel of an n x n face, shape (n, n); the same for all faces."""
-    e = 2.0 * np.arange(n + 1) / n - 1.0      # texel edges
-    A = _area_element(e[None, :], e[:, None])
-    return A[1:, 1:] - A[:-1, 1:] - A[1:, :-1] + A[:-1, :-1]
+def cube_solid_angles(n, lattice="gl"):
+    """Exact solid angle of every texel of an n x n face, shape (n, n); the same for all faces
+    (for 'exr', of the part of the face each pixel stands for)."""
+    lo, hi = texel_cells(n, lattice)
+    return (_area_element(hi[None, :], hi[:, None]) - _area_element(lo[None, :], hi[:, None])
+            - _area_element(hi[None, :], lo[:, None]) + _area_element(lo[None, :], lo[:, None]))
+
+
+def directions_to_texel(d, n, lattice="gl"):
+    """Vectorised direction_to_texel for an (..., 3) array: (face, fx, fy)."""
+    face, sc, tc = directions_to_face(d)
+    if lattice == "gl":
+        return face, (sc + 1) * 0.5 * n - 0.5, (tc + 1) * 0.5 * n - 0.5
+    pole = (face == 2) | (face == 3)
+    u, v = np.where(pole, sc, -sc), np.where(pole, -tc, tc)
+    return face, (u + 1) * 0.5 * (n - 1), (v + 1) * 0.5 * (n - 1)
 
 
 def latlong_solid_angles(width, height):

@@ -1,22 +1,29 @@
 """Sampling and reprojection of environments: latlong <-> cube, with area filtering.
 
-Cube maps are sampled through *padded* faces: each face carries a one-texel border filled from
+Cube maps on the 'gl' lattice are sampled through *padded* faces: each face carries a one-texel border filled from
 its neighbours, so a bilinear lookup never has to leave its face and there are no seams at cube
 edges. A stack of padded cube levels (a pyramid) is stored flat, with per-level offsets and face
 sizes, so the same sampler serves one cube and a whole mip chain.
 
-Shrinking area-filters: every output texel averages k x k sub-samples, weighted by their solid
-angle, with k chosen so the sub-samples are no farther apart than the source texels; each
-sub-sample is bilinear, so a one-texel sun keeps its energy instead of aliasing.
+OpenEXR's faces ('exr' lattice) hold their edges, so a bilinear lookup stays inside a face
+without padding.
+
+Shrinking area-filters: every output texel averages k x k sub-samples over the part of the
+sphere it stands for, weighted by their solid angle, with k chosen so the sub-samples are no
+farther apart than the source texels; each sub-sample is bilinear, so a one-texel sun keeps
+its energy instead of aliasing. Every lookup goes through the environment's frame (world
+direction w reads the file at frame^T w), so rotating or mirroring costs no resampling.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL
-from .geometry import (direction_to_face, direction_to_latlong, face_direction,
-                       face_rect_solid_angle, latlong_direction)
+from .geometry import (EXR, GL, cell_direction, direction_to_face, direction_to_latlong,
+                       direction_to_texel, face_direction, face_rect_solid_angle,
+                       latlong_direction, lattice_code, texel_cell, texel_direction)
 
 
 # --------------------------------------------------------------------------- samplers
@@ -91,6 +98,15 @@ def sample_cube_trilinear(pyr, offsets, sizes, lod, x, y, z):
         g += (g1 - g) * t
         b += (b1 - b) * t
     return r, g, b
+
+
+@njit(**NJIT)
+def sample_exr_cube(faces, x, y, z):
+    """Bilinear lookup of OpenEXR cube faces (6, n, n, 3) at direction (x, y, z)."""
+    n = faces.shape[1]
+    face, fx, fy = direction_to_texel(EXR, x, y, z, n)
+    f = faces[face]
+    return bilinear_clamped(f, fx, fy, 0), bilinear_clamped(f, fx, fy, 1), bilinear_clamped(f, fx, fy, 2)
 
 
 @njit(**NJIT)
@@ -198,14 +214,41 @@ def downsample_latlong(img):
 
 # --------------------------------------------------------------------------- reprojection
 
+LATLONG, CUBE_GL, CUBE_EXR = 0, 1, 2        # source / destination modes of the kernel
+
+# What the reprojection reads: an Environment, or this for plain arrays (frame None: identity).
+Source = namedtuple("Source", "kind pixels lattice frame", defaults=("gl", None))
+
+
+def _frame(src):
+    frame = getattr(src, "frame", None)
+    return np.eye(3) if frame is None else np.ascontiguousarray(frame, np.float64)
+
+
+@njit(**NJIT)
+def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, x, y, z):
+    """The source's radiance towards world direction (x, y, z): read at frame^T (x, y, z)."""
+    sx = frame[0, 0] * x + frame[1, 0] * y + frame[2, 0] * z
+    sy = frame[0, 1] * x + frame[1, 1] * y + frame[2, 1] * z
+    sz = frame[0, 2] * x + frame[1, 2] * y + frame[2, 2] * z
+    if mode == LATLONG:
+        return sample_latlong(latlong, sx, sy, sz)
+    if mode == CUBE_GL:
+        return sample_cube(pyr, offsets, sizes, 0, sx, sy, sz)
+    return sample_exr_cube(faces, sx, sy, sz)
+
+
 @njit(**NJIT_PARALLEL)
-def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width, height, k,
-              max_density):
-    nfaces = 6 if dst_is_cube else 1
+def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_mode, width,
+              height, k, max_density):
+    nfaces = 1 if dst_mode == LATLONG else 6
+    lattice = GL if dst_mode == CUBE_GL else EXR
     out = np.empty((nfaces, height, width, 3), np.float32)
     for fj in prange(nfaces * height):
         face = fj // height
         j = fj % height
+        if dst_mode != LATLONG:
+            b0, b1 = texel_cell(lattice, j, height)
         for i in range(width):
             acc0 = 0.0
             acc1 = 0.0
@@ -213,29 +256,26 @@ def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width,
             wsum = 0.0
             ka = k
             kb = k
-            if not src_is_cube and k > 1:
+            if dst_mode != LATLONG:
+                a0, a1 = texel_cell(lattice, i, width)
+            if src_mode == LATLONG and k > 1:
                 # latlong texels narrow by sin(theta) towards the poles: sample more densely
                 # there so a small bright texel near a pole is not missed or hit twice
-                if dst_is_cube:
-                    x, y, z = face_direction(face, 2.0 * (i + 0.5) / width - 1.0,
-                                             2.0 * (j + 0.5) / height - 1.0)
+                if dst_mode != LATLONG:
+                    x, y, z = texel_direction(lattice, face, i, j, width)
                 else:
                     x, y, z = latlong_direction((i + 0.5) / width, (j + 0.5) / height)
-                sin_theta = math.sqrt(max(0.0, 1.0 - y * y))
+                wy = frame[1, 0] * x + frame[1, 1] * y + frame[1, 2] * z      # the file's y
+                sin_theta = math.sqrt(max(0.0, 1.0 - wy * wy))
                 dense = min(int(math.ceil(k / max(sin_theta, 1.0 / k))), max_density * k)
-                if not dst_is_cube:
-                    ka = dense           # latlong output: the narrowing is along u only
-                elif face == 2 or face == 3:
-                    ka = dense           # the pole faces: both axes cross meridians
-                    kb = dense
-                else:
-                    ka = dense           # side faces: meridians run along tc, so sc needs it
+                ka = dense
+                kb = dense if dst_mode != LATLONG else k
             for b in range(kb):
                 for a in range(ka):
-                    if dst_is_cube:
-                        sc = 2.0 * (i + (a + 0.5) / ka) / width - 1.0
-                        tc = 2.0 * (j + (b + 0.5) / kb) / height - 1.0
-                        x, y, z = face_direction(face, sc, tc)
+                    if dst_mode != LATLONG:
+                        sc = a0 + (a1 - a0) * (a + 0.5) / ka
+                        tc = b0 + (b1 - b0) * (b + 0.5) / kb
+                        x, y, z = cell_direction(lattice, face, sc, tc)
                         q = 1.0 + sc * sc + tc * tc
                         w = 1.0 / (q * math.sqrt(q))       # d(omega)/d(area) on the face
                     else:
@@ -243,10 +283,8 @@ def _resample(src_latlong, pyr, offsets, sizes, src_is_cube, dst_is_cube, width,
                         v = (j + (b + 0.5) / kb) / height
                         x, y, z = latlong_direction(u, v)
                         w = math.sin(v * math.pi)
-                    if src_is_cube:
-                        r, g, bl = sample_cube(pyr, offsets, sizes, 0, x, y, z)
-                    else:
-                        r, g, bl = sample_latlong(src_latlong, x, y, z)
+                    r, g, bl = sample_source(src_mode, src_latlong, pyr, offsets, sizes,
+                                             src_faces, frame, x, y, z)
                     acc0 += w * r
                     acc1 += w * g
                     acc2 += w * bl
@@ -276,7 +314,8 @@ def cube_pyramid(faces, min_size=1):
     return levels
 
 
-_EMPTY_LATLONG = np.zeros((1, 1, 3), np.float32)
+_EMPTY_IMAGE = np.zeros((1, 1, 3), np.float32)
+_EMPTY_FACES = np.zeros((6, 1, 1, 3), np.float32)
 _EMPTY_PYR = (np.zeros(1, np.float32), np.zeros(1, np.int64), np.zeros(1, np.int64))
 
 
@@ -293,48 +332,90 @@ def _supersampling(src_texel_angle, dst_texel_angle):
     return 1 if ratio <= 0.5 else max(1, int(math.ceil(OVERSAMPLING * ratio - 1e-9)))
 
 
-def _reduce(env_kind, pixels, dst_texel_angle):
-    """Exact 2x2 reductions of the source while it has more than MAX_RATIO texels per output
-    texel side."""
+def _texel_angle(kind, lattice, n):
+    """About the angle across a texel: a latlong's 2 pi / width; the central texel of a cube
+    face, 2/n radians (2/(n-1) on OpenEXR's lattice)."""
+    if kind == "latlong":
+        return 2 * math.pi / n
+    return 2.0 / max(1, n - 1) if lattice == "exr" else 2.0 / n
+
+
+def _reduced(env, dst_texel_angle):
+    """`env` with exact 2x2 reductions of its pixels while it has more than MAX_RATIO texels
+    per output texel side (an OpenEXR cube first becomes a 'gl' cube of about its size)."""
+    pixels, lattice = env.pixels, getattr(env, "lattice", "gl")
+    if env.kind == "cube" and lattice == "exr":
+        n = pixels.shape[1]
+        if dst_texel_angle / _texel_angle("cube", "exr", n) <= MAX_RATIO:
+            return env
+        m = 1 << (n.bit_length() - 1)
+        pixels = to_cube(Source("cube", pixels, "exr"), m)
+        lattice = "gl"
     while True:
-        if env_kind == "cube":
+        if env.kind == "cube":
             n = pixels.shape[1]
-            if n % 2 or dst_texel_angle / _cube_texel_angle(n) <= MAX_RATIO:
-                return pixels
+            if n % 2 or dst_texel_angle / _texel_angle("cube", "gl", n) <= MAX_RATIO:
+                break
             pixels = downsample_cube(np.ascontiguousarray(pixels, np.float32))
         else:
             h, w = pixels.shape[:2]
             if h % 2 or w % 2 or dst_texel_angle / (2 * math.pi / w) <= MAX_RATIO:
-                return pixels
+                break
             pixels = downsample_latlong(np.ascontiguousarray(pixels, np.float32))
+    if pixels is env.pixels:
+        return env
+    return Source(env.kind, pixels, lattice, getattr(env, "frame", None))
 
 
-def _cube_texel_angle(n):
-    # the largest texel of a face is the central one, 2/n radians across
-    return 2.0 / n
+def _source_args(env):
+    """(mode, latlong, pyramid..., faces, frame, texel angle) of an environment for _resample."""
+    frame = _frame(env)
+    if env.kind == "latlong":
+        img = np.ascontiguousarray(env.pixels, np.float32)
+        return (LATLONG, img, *_EMPTY_PYR, _EMPTY_FACES, frame,
+                _texel_angle("latlong", "", img.shape[1]))
+    n = env.pixels.shape[1]
+    if getattr(env, "lattice", "gl") == "exr":
+        return (CUBE_EXR, _EMPTY_IMAGE, *_EMPTY_PYR, np.ascontiguousarray(env.pixels, np.float32),
+                frame, _texel_angle("cube", "exr", n))
+    pyr, offsets, sizes = pad_pyramid([env.pixels])
+    return CUBE_GL, _EMPTY_IMAGE, pyr, offsets, sizes, _EMPTY_FACES, frame, _texel_angle("cube", "gl", n)
 
 
-def _source_args(env_kind, pixels):
-    if env_kind == "cube":
-        pyr, offsets, sizes = pad_pyramid([pixels])
-        return _EMPTY_LATLONG, pyr, offsets, sizes, True, _cube_texel_angle(pixels.shape[1])
-    img = np.ascontiguousarray(pixels, np.float32)
-    return (img,) + _EMPTY_PYR + (False, 2 * math.pi / img.shape[1])
+def to_cube(env, size, lattice="gl", max_density=4):
+    """Reproject an environment (latlong or cube, any lattice and frame) to world-frame cube
+    faces (6, size, size, 3) on `lattice`. max_density: how many times denser than elsewhere
+    a latlong is sampled near its poles (where its texels narrow); 1 is cheapest, for sources
+    without small bright spots."""
+    dst_angle = _texel_angle("cube", lattice, size)
+    *args, src_angle = _source_args(_reduced(env, dst_angle))
+    k = _supersampling(src_angle, dst_angle)
+    dst = CUBE_GL if lattice_code(lattice) == GL else CUBE_EXR
+    return _resample(*args, dst, size, size, k, max_density)
 
 
-def to_cube(env_kind, pixels, size, max_density=4):
-    """Reproject a latlong (H, W, 3) or cube (6, n, n, 3) to a cube of face `size`.
-    max_density: how many times denser than elsewhere a latlong is sampled near its poles
-    (where its texels narrow); 1 is cheapest, for sources without small bright spots."""
-    pixels = _reduce(env_kind, pixels, _cube_texel_angle(size))
-    ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
-    k = _supersampling(src_angle, _cube_texel_angle(size))
-    return _resample(ll, pyr, offsets, sizes, is_cube, True, size, size, k, max_density)
+def from_openexr_latlong(img):
+    """An OpenEXR latlong (envmap = latlong, ImfEnvmap's LatLongMap: the centre looks down +Z,
+    x = 0 and x = W-1 both lie on the seam, y = 0 and y = H-1 on the poles) bilinearly
+    resampled onto envbake's latlong of the same size (cmft's: centre down -Z, samples at
+    texel centres). Longitude: envbake's u is OpenEXR's x = ((u - 1/2) mod 1)(W - 1); latitude:
+    v is y = v (H - 1)."""
+    h, w = img.shape[:2]
+    x = ((((np.arange(w) + 0.5) / w) - 0.5) % 1.0) * (w - 1)
+    y = (np.arange(h) + 0.5) / h * (h - 1)
+    x0 = np.minimum(np.floor(x).astype(np.int64), max(w - 2, 0))
+    y0 = np.minimum(np.floor(y).astype(np.int64), max(h - 2, 0))
+    ax = (x - x0)[None, :, None]
+    ay = (y - y0)[:, None, None]
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    top = img[y0][:, x0] * (1 - ax) + img[y0][:, x1] * ax
+    bottom = img[y1][:, x0] * (1 - ax) + img[y1][:, x1] * ax
+    return (top * (1 - ay) + bottom * ay).astype(np.float32)
 
 
-def to_latlong(env_kind, pixels, width):
-    """Reproject a latlong or cube to a latlong `width` x `width/2`."""
-    pixels = _reduce(env_kind, pixels, 2 * math.pi / width)
-    ll, pyr, offsets, sizes, is_cube, src_angle = _source_args(env_kind, pixels)
-    k = _supersampling(src_angle, 2 * math.pi / width)
-    return _resample(ll, pyr, offsets, sizes, is_cube, False, width, width // 2, k, 4)[0]
+def to_latlong(env, width):
+    """Reproject an environment to a world-frame latlong `width` x `width/2`."""
+    dst_angle = 2 * math.pi / width
+    *args, src_angle = _source_args(_reduced(env, dst_angle))
+    k = _supersampling(src_angle, dst_angle)
+    return _resample(*args, LATLONG, width, width // 2, k, 4)[0]
