@@ -34,7 +34,7 @@ from .progress import level_progress
 @environment_options
 def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, cube_format,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, dds_header, sanitize, input_space, output_space):
+            lut_format, multiscatter, cloth, dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -73,7 +73,9 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
                      lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth,
                      cube_format=cube_format, lut_format=lut_format, dds_header=dds_header,
-                     sanitize=sanitize, input_space=input_space, output_space=output_space,
+                     sanitize=environment["sanitize"], input_space=environment["input_space"],
+                     output_space=environment["output_space"], rotate=environment["rotate"],
+                     up=environment["up"], mirror=environment["mirror"],
                      progress=progress)
     finally:
         for bar in bars.values():

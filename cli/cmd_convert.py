@@ -3,8 +3,8 @@ import os
 
 import click
 
-from .options import (cube_format_option, dds_header_option, environment_options, load,
-                      output_option, output_path, say_written, size_option)
+from .options import (cube_format_option, dds_header_option, environment_options,
+                      frame_attributes, load, output_option, output_path, say_written, size_option)
 
 LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 
@@ -19,7 +19,7 @@ LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(input, output, layout, size, format_, dds_header, sanitize, input_space, output_space):
+def command(input, output, layout, size, format_, dds_header, environment):
     """Reproject IN to any layout, area-filtering when shrinking.
 
     Without -o, writes <IN's name>_<layout> in the current directory, with IN's extension
@@ -38,8 +38,9 @@ def command(input, output, layout, size, format_, dds_header, sanitize, input_sp
         layout = "cube" if output.lower().endswith(".dds") else "latlong"
     ext = ".dds" if layout == "cube" else os.path.splitext(input)[1] or ".exr"
     target = output_path(output, [input], layout, ext)
-    env = load(input, sanitize, input_space, output_space)
+    env = load(input, environment)
     from envbake.pipeline.outputs import write_environment
     write_environment(target, env, layout, size, format_, dds_header,
-                      attributes={"envbake:source": input, "envbake:layout": layout})
+                      attributes={"envbake:source": input, "envbake:layout": layout,
+                                  **frame_attributes(environment)})
     say_written(output, target)

@@ -2,8 +2,8 @@
 import click
 
 from .cmd_sh import bands_option, strength_option, window_option
-from .options import (cube_format_option, dds_header_option, environment_options, load,
-                      output_option, output_path, say_written, size_option)
+from .options import (cube_format_option, dds_header_option, environment_options,
+                      frame_attributes, load, output_option, output_path, say_written, size_option)
 
 
 @click.command("irradiance")
@@ -21,7 +21,7 @@ from .options import (cube_format_option, dds_header_option, environment_options
 @dds_header_option
 @environment_options
 def command(inputs, output, size, sh_json, method, bands, window, strength, format_, dds_header,
-            sanitize, input_space, output_space):
+            environment):
     """Irradiance cube map of IN: E/pi, the outgoing radiance of a white Lambertian surface.
 
     Without -o, writes <IN's name>_irradiance.dds in the current directory. Several inputs
@@ -47,10 +47,10 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
         cubes.append([envbake.irradiance(size=size, coefficients=coefficients, lattice=lattice)])
         meta = {"envbake:window": str(coefficients.window)}
     for path in inputs:
-        env = load(path, sanitize, input_space, output_space)
+        env = load(path, environment)
         cubes.append([envbake.irradiance(env, size=size, method=method, window=window,
                                          strength=strength, bands=bands, lattice=lattice)])
     attributes = {"envbake:version": envbake.__version__, "envbake:kind": "irradiance E/pi",
-                  "envbake:method": method, **meta}
+                  "envbake:method": method, **meta, **frame_attributes(environment)}
     write_cube(target, cubes, format_, dds_header, attributes, lattice=lattice)
     say_written(output, target)

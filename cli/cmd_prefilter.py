@@ -1,8 +1,8 @@
 """envbake prefilter: the GGX-prefiltered specular mip chain."""
 import click
 
-from .options import (cube_format_option, dds_header_option, environment_options, load,
-                      output_option, output_path, say_written, size_option)
+from .options import (cube_format_option, dds_header_option, environment_options,
+                      frame_attributes, load, output_option, output_path, say_written, size_option)
 
 
 def prefilter_options(f):
@@ -29,7 +29,7 @@ def prefilter_options(f):
 @dds_header_option
 @environment_options
 def command(inputs, output, size, levels, samples, source_size, clamp, format_, dds_header,
-            sanitize, input_space, output_space):
+            environment):
     """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2.
 
     Without -o, writes <IN's name>_specular.dds in the current directory. Several inputs make
@@ -48,7 +48,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
     target = output_path(output, inputs, "specular", ".dds")
     cubes = []
     for path in inputs:
-        env = load(path, sanitize, input_space, output_space)
+        env = load(path, environment)
         bar = level_progress(levels, f"prefilter {path}")
         try:
             cubes.append(envbake.prefilter(env, size=size, levels=levels, samples=samples,
@@ -61,7 +61,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
     attributes = {"envbake:version": envbake.__version__,
                   "envbake:kind": "GGX prefiltered specular (split-sum first factor)",
                   "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness),
-                  "envbake:alpha": "perceptual roughness squared"}
+                  "envbake:alpha": "perceptual roughness squared", **frame_attributes(environment)}
     write_cube(target, cubes, format_, dds_header, attributes,
                [{"envbake:source": p} for p in inputs], lattice=lattice_for(target))
     say_written(output, target)

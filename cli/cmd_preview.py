@@ -14,7 +14,7 @@ from .options import environment_options, input_stem, load, output_path, say_wri
 @click.option("--width", type=click.IntRange(96, 8192), default=1024, show_default=True,
               help="Image width in pixels.")
 @environment_options
-def command(source, output, exposure, width, sanitize, input_space, output_space):
+def command(source, output, exposure, width, environment):
     """Render spheres lit by a bake (a directory or its manifest.json), or by an environment
     map baked in memory with the defaults.
 
@@ -29,6 +29,6 @@ def command(source, output, exposure, width, sanitize, input_space, output_space
     if os.path.isdir(source) or source.lower().endswith(".json"):
         data = load_bake(source)
     else:
-        data = bake_in_memory(load(source, sanitize, input_space, output_space))
+        data = bake_in_memory(load(source, environment))
     write_image(target, preview_image(data, width, exposure), "uint8")
     say_written(output, target)

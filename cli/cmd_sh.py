@@ -24,7 +24,7 @@ bands_option = click.option("--bands", type=click.IntRange(1, 8), default=3, sho
 @click.option("--format", "format_", type=click.Choice(["json", "glsl", "hlsl"]), default="json",
               show_default=True, help="JSON coefficients, or a shader function evaluating E/pi.")
 @environment_options
-def command(input, output, bands, window, strength, format_, sanitize, input_space, output_space):
+def command(input, output, bands, window, strength, format_, environment):
     """Spherical-harmonic radiance and irradiance coefficients of IN.
 
     \b
@@ -32,7 +32,7 @@ def command(input, output, bands, window, strength, format_, sanitize, input_spa
       $ envbake sh data_synthetic/sky_sun.hdr --format glsl > irradiance.glsl
     """
     import envbake
-    env = load(input, sanitize, input_space, output_space)
+    env = load(input, environment)
     coefficients = envbake.sh(env, bands=bands, window=window, strength=strength)
     if format_ == "json":
         text = coefficients.to_json()

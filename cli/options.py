@@ -42,17 +42,47 @@ cube_format_option = click.option(
     help="Pixel format (DDS). EXR holds rgba16f as half, rgba32f as float.")
 
 
+frame_options = [
+    click.option("--rotate", type=float, default=0.0, show_default=True, metavar="DEG",
+                 help="Turn the environment DEG degrees about its up axis (right-handed: +90 "
+                      "takes +X to -Z). Exact: no resampling."),
+    click.option("--up", type=click.Choice(["y", "z"]), default="y", show_default=True,
+                 help="The world's up axis: z puts the sky's up on the +Z face (Z-up engines)."),
+    click.option("--mirror", type=click.Choice(["x", "z"]), default=None,
+                 help="Negate the environment's x or z axis (a left-handed world)."),
+]
+
+
 def environment_options(f):
-    """--sanitize, --input-space and --output-space, for every command that reads an environment."""
-    for opt in (output_space_option, input_space_option, sanitize_option):
-        f = opt(f)
-    return f
+    """--sanitize, --input-space, --output-space and the frame options (--rotate, --up,
+    --mirror), for every command that reads an environment; the command gets them as one
+    `environment` dict for `load`."""
+    import functools
+    names = ("sanitize", "input_space", "output_space", "rotate", "up", "mirror")
+
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        kwargs["environment"] = {name: kwargs.pop(name) for name in names}
+        return f(*args, **kwargs)
+    for opt in reversed([sanitize_option, input_space_option, output_space_option, *frame_options]):
+        wrapper = opt(wrapper)
+    return wrapper
 
 
-def load(path, sanitize, input_space, output_space):
+def load(path, environment):
+    """The environment at `path`, read with the environment options."""
     from envbake.pipeline.inputs import load_environment
-    return load_environment(path, sanitize=sanitize, input_space=input_space,
-                            working_space=output_space)
+    o = environment
+    return load_environment(path, sanitize=o["sanitize"], input_space=o["input_space"],
+                            working_space=o["output_space"], rotate=o["rotate"], up=o["up"],
+                            mirror=o["mirror"])
+
+
+def frame_attributes(environment):
+    """File metadata recording the frame options (only when they are not the identity)."""
+    from envbake.sphere import frames
+    o = (environment["rotate"], environment["up"], environment["mirror"])
+    return {} if frames.is_identity(*o) else {"envbake:frame": frames.summary(*o)}
 
 
 # --------------------------------------------------------------------------- default outputs

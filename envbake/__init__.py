@@ -17,6 +17,7 @@ _LAZY = {
     "brdf_lut": ("api", "brdf_lut"),
     "bake": ("api", "bake"),
     "set_threads": ("api", "set_threads"),
+    "frame_matrix": ("sphere.frames", "frame_matrix"),
     "SHCoefficients": ("api", "SHCoefficients"),
     "api": ("api", None),
 }

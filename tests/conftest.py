@@ -1,5 +1,4 @@
 import os
-import shutil
 
 import numpy as np
 import pytest
@@ -43,9 +42,5 @@ def direction_latlong(latlong_file):
 
 
 def nvddsinfo():
-    exe = shutil.which("nvddsinfo")
-    if exe is None and os.environ.get("CI"):
-        pytest.fail("nvddsinfo (Debian package libnvtt-bin) is required in CI")
-    if exe is None:
-        pytest.skip("nvddsinfo not installed (apt-get install libnvtt-bin)")
-    return exe
+    from clients import executable
+    return executable("nvddsinfo", "libnvtt-bin")

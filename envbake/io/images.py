@@ -114,10 +114,14 @@ def _read_open(inp, path, all_levels, c_messages):
     if spec.deep:
         raise InputError(f"{path}: deep (multi-sample) images are not environment maps")
     format_name = _text(inp.format_name, "?")
+    envmap = exr_header.envmap(path) if format_name == "openexr" else None
+    if envmap not in (None, "latlong", "cube"):
+        raise InputError(f"{path}: OpenEXR envmap attribute has an {envmap}; OpenEXR defines "
+                         "0 (latlong) and 1 (cube); fix or remove the attribute")
     image = ImageFile(path=path, format=format_name,
                       pixel_type=_text(lambda: str(spec.format), "?"),
                       channels=tuple(_text(lambda: tuple(spec.channelnames), ())),
-                      envmap=exr_header.envmap(path) if format_name == "openexr" else None,
+                      envmap=envmap,
                       attributes=_attributes(spec))
     sub = 0
     while True:

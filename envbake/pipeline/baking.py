@@ -18,6 +18,7 @@ from ..errors import UsageError
 from ..io import sh_json
 from ..io.atomic import write_bytes
 from ..lighting import colour, harmonics
+from ..sphere import frames
 from ..lighting.specular import (DEFAULT_SAMPLES, default_levels, default_source_size,
                                  roughness_of_levels)
 from .inputs import load_environment
@@ -38,6 +39,10 @@ CONVENTIONS = {
                 "GGX D(h) (r.l) weighted mean of the radiance",
     "brdf_lut": "column c: NoV = (c+.5)/N; row r (row 0 first in the file): roughness (r+.5)/N, "
                 "alpha = roughness^2; GGX, height-correlated Smith, Schlick Fresnel",
+    "openexr_cube": "OpenEXR cube env maps (.exr, envmap = cube) hold OpenEXR's faces (ImfEnvmap): "
+                    "pixel (i, j) of an n x n face has u = 2i/(n-1) - 1, v = 2j/(n-1) - 1 and looks "
+                    "along +X: (1, -v, u), -X: (-1, -v, -u), +Y: (u, 1, -v), -Y: (u, -1, v), "
+                    "+Z: (-u, -v, 1), -Z: (u, -v, -1); every texel computed at those directions",
 }
 
 
@@ -63,7 +68,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          source_size=None, clamp=None, irradiance_size=IRRADIANCE_SIZE, irradiance_method="sh",
          bands=SH_BANDS, window="auto", strength=None, lut_size=LUT_SIZE, lut_samples=None,
          multiscatter=False, cloth=False, cube_format="rgba16f", lut_format="rg16f",
-         dds_header="dx10", sanitize=False, input_space=None, output_space=None, progress=None):
+         dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
+         up="y", mirror=None, progress=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
     if format not in ("dds", "exr"):
@@ -82,7 +88,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     for path in inputs:
         path = os.fspath(path)
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                               working_space=output_space)
+                               working_space=output_space, rotate=rotate, up=up, mirror=mirror)
         sources.append(_source_record(path, env))
         source_sizes.append(source_size or default_source_size(env))
         c = sh(env, bands=bands, window=window, strength=strength)
@@ -105,6 +111,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
     roughness = roughness_of_levels(levels)
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
+    if not frames.is_identity(rotate, up, mirror):
+        common["envbake:frame"] = frames.summary(rotate, up, mirror)
     parts = [{"envbake:source": p} for p in inputs]
     write_cube(os.path.join(out_dir, "irradiance" + ext), irradiance_cubes, cube_format, dds_header,
                dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice)
@@ -119,7 +127,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                  if format == "dds" else "float")
     manifest = {
         "envbake": __version__,
-        "conventions": CONVENTIONS,
+        "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror)),
         "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),
         "sources": sources,
         "array_order": [s["path"] for s in sources],

@@ -12,6 +12,7 @@ from ..sphere.environment import Environment
 from ..errors import InputError
 from ..io import dds, images, layouts
 from ..lighting import colour
+from ..sphere.frames import frame_matrix
 from ..sphere.geometry import FACE_SHORT
 from ..sphere.resample import from_openexr_latlong
 
@@ -102,16 +103,17 @@ def read_raw(path):
             raise InputError(f"{path}: an OpenEXR latlong env map (envmap = latlong) must be "
                              f"2:1, not {pixels.shape[1]}x{pixels.shape[0]}")
         return ("latlong", from_openexr_latlong(pixels), "exr-latlong", "gl")
-    if img.envmap is not None:
-        raise InputError(f"{path}: OpenEXR envmap attribute has an {img.envmap}; OpenEXR "
-                         "defines 0 (latlong) and 1 (cube); fix or remove the attribute")
     return _environment_from_image(pixels, path) + ("gl",)
 
 
-def load_environment(path, sanitize=False, input_space=None, working_space=None):
+def load_environment(path, sanitize=False, input_space=None, working_space=None, rotate=0.0,
+                     up="y", mirror=None):
     """Read an environment map: latlong .exr/.hdr, a cross or strip image, an OpenEXR cube env
     map, a DDS cube map or 2D texture, or six face files given as a pattern with '{face}'
-    (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB)."""
+    (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB),
+    turned into the world frame by rotate/up/mirror (sphere/frames.py; exact, no
+    resampling)."""
+    frame = frame_matrix(rotate, up, mirror)
     kind, pixels, layout, lattice = read_raw(path)
     pixels = sanitize_pixels(pixels, os.fspath(path), sanitize)
     pixels = colour.convert(pixels, input_space, working_space)
@@ -119,7 +121,8 @@ def load_environment(path, sanitize=False, input_space=None, working_space=None)
         pixels = np.maximum(pixels, 0)       # out-of-gamut colours have no negative radiance
     return Environment(kind=kind, pixels=np.ascontiguousarray(pixels, np.float32),
                        source=os.fspath(path), layout=layout,
-                       colour_space=colour.canonical_name(working_space), lattice=lattice)
+                       colour_space=colour.canonical_name(working_space), lattice=lattice,
+                       frame=frame)
 
 
 def read_cube_levels(path):

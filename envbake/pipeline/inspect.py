@@ -60,8 +60,6 @@ def inspect_file(path):
             info["roughness_levels"] = img.attributes["envbake:levels"]
     elif img.envmap == "latlong":
         info["layout"] = "exr-latlong"
-    elif img.envmap is not None:
-        info["layout"] = f"envmap {img.envmap}"
     else:
         try:
             info["layout"] = layouts.detect_layout(top.shape[1], top.shape[0], path)

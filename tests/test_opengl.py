@@ -1,0 +1,136 @@
+"""envbake's GPU files in a real OpenGL driver: uploaded as they are (face i to
+GL_TEXTURE_CUBE_MAP_POSITIVE_X + i, every level), sampled with textureLod under seamless cube
+filtering at face centres, edges, corners and random directions, at every lod and between;
+compared with envbake's own CPU lookup. A wrong face, flip or level shows as errors of order 1
+(the input is direction-coded); a deliberately flipped face is shown to fail."""
+import numpy as np
+import pytest
+
+from envbake.io.dds import read_dds
+from envbake.pipeline.inputs import read_cube_levels
+from envbake.pipeline.preview import _lut_lookup
+from envbake.sphere.resample import pad_pyramid, sample_cube_trilinear
+
+from conftest import DATA
+from gl_client import GL, upload_dds, walk_dds
+
+TOLERANCE = 0.02      # colours of the direction-coded map span 0 .. 1
+
+
+@pytest.fixture(scope="module")
+def gl():
+    return GL()
+
+
+def query_directions(seed=0):
+    """Face centres, edge midpoints, corners (slightly inside, to stay off exact ties) and
+    random directions."""
+    axes = np.eye(3)
+    centres = np.concatenate([axes, -axes])
+    edges = np.array([s * a + t * b for i, a in enumerate(axes) for b in axes[i + 1:]
+                      for s in (1, -1) for t in (1, -1)])
+    corners = np.array([[x, y, z] for x in (1, -1) for y in (1, -1) for z in (1, -1)], float)
+    rng = np.random.default_rng(seed)
+    random = rng.normal(size=(300, 3))
+    d = np.concatenate([centres, edges * (1, 0.999, 1), corners * (1, 0.999, 0.998), random])
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def cpu_lookup(levels, dirs, lods):
+    pyr = pad_pyramid([np.ascontiguousarray(lv[..., :3], np.float32) for lv in levels])
+    return np.array([sample_cube_trilinear(*pyr, lod, *d) for d, lod in zip(dirs, lods)])
+
+
+def compare_cube(gl, path, cube_index=0, levels=None):
+    """Max |GPU - CPU| over RGB at every query and lod of a cube file."""
+    if levels is None:
+        d = read_dds(path)
+        levels = [lv[6 * cube_index:6 * cube_index + 6] for lv in d.levels]
+    tex = upload_dds(gl, path, cube_index) if str(path).endswith(".dds") else gl.upload_ktx2(path)
+    try:
+        dirs = query_directions()
+        lods = np.linspace(0, len(levels) - 1, 2 * len(levels) - 1)
+        worst = 0.0
+        for lod in lods:
+            gpu = gl.sample_cube(tex, dirs, np.full(len(dirs), lod))[:, :3]
+            cpu = cpu_lookup(levels, dirs, np.full(len(dirs), lod))
+            worst = max(worst, float(np.abs(gpu - cpu).max()))
+        return worst
+    finally:
+        gl.delete(tex)
+
+
+@pytest.fixture(scope="module")
+def bakes(tmp_path_factory):
+    """Direction-coded cube maps of every DDS kind envbake writes."""
+    from click.testing import CliRunner
+    from envbake.cli.main import cli
+    folder = tmp_path_factory.mktemp("gl")
+    run = lambda *a: CliRunner().invoke(cli, [str(x) for x in a], catch_exceptions=False)  # noqa: E731
+    src = f"{DATA}/direction.exr"
+    files = {}
+    for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5"):
+        files[f"prefilter-{fmt}"] = folder / f"spec_{fmt}.dds"
+        assert run("prefilter", src, "-o", files[f"prefilter-{fmt}"], "--size", 32,
+                   "--format", fmt).exit_code == 0
+    files["irradiance"] = folder / "irr.dds"
+    assert run("irradiance", src, "-o", files["irradiance"], "--size", 16).exit_code == 0
+    files["convert"] = folder / "cube.dds"
+    assert run("convert", src, "-o", files["convert"], "--layout", "cube", "--size", 32).exit_code == 0
+    files["legacy"] = folder / "legacy.dds"
+    assert run("prefilter", src, "-o", files["legacy"], "--size", 16, "--dds-header", "legacy").exit_code == 0
+    files["array"] = folder / "array.dds"
+    assert run("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["array"], "--size", 16).exit_code == 0
+    return files
+
+
+@pytest.mark.parametrize("kind", ["prefilter-rgba16f", "prefilter-rgba32f", "prefilter-r11g11b10f",
+                                  "prefilter-rgb9e5", "irradiance", "convert", "legacy"])
+def test_dds_cube_maps_sample_in_opengl_as_envbake_reads_them(gl, bakes, kind):
+    assert compare_cube(gl, bakes[kind]) < TOLERANCE, gl.renderer
+
+
+def test_dds_cube_map_arrays_sample_cube_by_cube(gl, bakes):
+    d = read_dds(bakes["array"])
+    for k in range(2):
+        levels = [lv[6 * k:6 * k + 6] for lv in d.levels]
+        scale = max(float(lv[..., :3].max()) for lv in levels)
+        assert compare_cube(gl, bakes["array"], k, levels) < TOLERANCE * max(1.0, scale)
+
+
+@pytest.mark.parametrize("face", range(6))
+def test_a_flipped_face_fails(gl, bakes, face, tmp_path):
+    """The comparison has teeth: the same file with one face flipped top to bottom in every
+    level (as a wrong convention would store it) is off by order 1."""
+    data = bytearray(open(bakes["prefilter-rgba32f"], "rb").read())
+    _, width, _, levels, _ = walk_dds(bytes(data))
+    pos = 148
+    for f in range(6):
+        for m, surfaces in enumerate(levels):
+            n = surfaces.size(m)
+            size = n * n * 16
+            if f == face:
+                rows = np.frombuffer(data[pos:pos + size], np.uint8).reshape(n, n * 16)
+                data[pos:pos + size] = rows[::-1].tobytes()
+            pos += size
+    flipped = tmp_path / "flipped.dds"
+    flipped.write_bytes(bytes(data))
+    levels = [lv for lv in read_dds(bakes["prefilter-rgba32f"]).levels]     # what it should be
+    assert compare_cube(gl, flipped, 0, levels) > 0.3
+
+
+@pytest.mark.parametrize("fmt", ["rg16f", "rg32f"])
+def test_the_lut_samples_at_nov_roughness(gl, tmp_path, run, fmt):
+    out = tmp_path / "lut.dds"
+    assert run("lut", "-o", out, "--size", 32, "--samples", 256, "--format", fmt).exit_code == 0
+    tex = upload_dds(gl, out)
+    lut = read_dds(out).levels[0][0]
+    rng = np.random.default_rng(1)
+    uv = np.concatenate([rng.uniform(0, 1, (300, 2)), [[0.02, 0.5], [0.99, 0.01], [0.5, 0.98]]])
+    gpu = gl.sample_2d(tex, uv)[:, :2]
+    cpu = np.array([_lut_lookup(lut, NoV, r) for NoV, r in uv])
+    gl.delete(tex)
+    assert np.abs(gpu - cpu).max() < 2e-3
+    # read with the axes swapped it would not agree: the test tells them apart
+    transposed = np.array([_lut_lookup(lut, r, NoV) for NoV, r in uv])
+    assert np.abs(gpu - transposed).max() > 0.05
