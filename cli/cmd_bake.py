@@ -3,7 +3,8 @@ import click
 
 from .cmd_prefilter import prefilter_options
 from .cmd_sh import bands_option, strength_option, window_option
-from .options import dds_header_option, environment_options, input_stem, say_written, size_option
+from .options import (CUBE_FORMATS, bc6h_quality_option, dds_header_option, environment_options,
+                      input_stem, say_written, size_option)
 from .progress import level_progress
 
 
@@ -12,12 +13,14 @@ from .progress import level_progress
 @click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
               help="Output directory (made if missing). Default: <IN's name>/ in the current "
                    "directory.")
-@click.option("--format", "container", type=click.Choice(["dds", "exr"]), default="dds",
+@click.option("--format", "container", type=click.Choice(["dds", "ktx2", "exr"]), default="dds",
               show_default=True, help="Container of the cube maps and the LUT.")
 @prefilter_options
-@click.option("--cube-format", type=click.Choice(["rgba16f", "rgba32f", "r11g11b10f", "rgb9e5"]),
-              default="rgba16f", show_default=True,
-              help="Pixel format of the cube maps (EXR: rgba16f = half, rgba32f = float).")
+@click.option("--cube-format", type=click.Choice(CUBE_FORMATS), default="rgba16f",
+              show_default=True,
+              help="Pixel format of the cube maps (bc6h: DDS and KTX2; EXR: rgba16f = half, "
+                   "rgba32f = float).")
+@bc6h_quality_option
 @size_option(32, "Face size of the irradiance map.", name="--irradiance-size")
 @click.option("--irradiance-method", type=click.Choice(["sh", "exact"]), default="sh",
               show_default=True, help="Irradiance from SH, or by direct cosine convolution.")
@@ -33,6 +36,7 @@ from .progress import level_progress
 @dds_header_option
 @environment_options
 def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, cube_format,
+            bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
             lut_format, multiscatter, cloth, dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
@@ -44,6 +48,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
       $ envbake bake sky.hdr
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky
       $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
+      $ envbake bake sky.hdr -o out/sky --format ktx2 --cube-format bc6h
     """
     import envbake
     from envbake.errors import UsageError
@@ -72,7 +77,8 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
                      irradiance_size=irradiance_size, irradiance_method=irradiance_method,
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
                      lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth,
-                     cube_format=cube_format, lut_format=lut_format, dds_header=dds_header,
+                     cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
+                     dds_header=dds_header,
                      sanitize=environment["sanitize"], input_space=environment["input_space"],
                      output_space=environment["output_space"], rotate=environment["rotate"],
                      up=environment["up"], mirror=environment["mirror"],

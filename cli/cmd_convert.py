@@ -4,7 +4,7 @@ import os
 import click
 
 from .options import (cube_format_option, dds_header_option, environment_options,
-                      frame_attributes, load, output_option, output_path, say_written, size_option)
+                      file_attributes, load, output_option, output_path, say_written, size_option)
 
 LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 
@@ -19,7 +19,7 @@ LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(input, output, layout, size, format_, dds_header, environment):
+def command(input, output, layout, size, format_, bc6h_quality, dds_header, environment):
     """Reproject IN to any layout, area-filtering when shrinking.
 
     Without -o, writes <IN's name>_<layout> in the current directory, with IN's extension
@@ -42,5 +42,5 @@ def command(input, output, layout, size, format_, dds_header, environment):
     from envbake.pipeline.outputs import write_environment
     write_environment(target, env, layout, size, format_, dds_header,
                       attributes={"envbake:source": input, "envbake:layout": layout,
-                                  **frame_attributes(environment)})
+                                  **file_attributes(environment)}, bc6h_quality=bc6h_quality)
     say_written(output, target)

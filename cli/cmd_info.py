@@ -33,6 +33,13 @@ def command(files, as_json):
         click.echo(f"  size {info['width']}x{info['height']}, {info['levels']} level(s){extra}")
         if "roughness_levels" in info:
             click.echo(f"  roughness levels {info['roughness_levels']}")
+        for key, value in info.get("key_values", {}).items():
+            shown = value if len(value) <= 100 else value[:97] + "..."
+            click.echo(f"  {key}: {shown}")
+        if not info.get("decoded", True):
+            click.echo(f"  texels not decoded: envbake writes {info['format']} but does not "
+                       "decode it (a GPU or OpenImageIO does)")
+            continue
         names = "RGBA" if len(info["channels"]) > 1 else "Y"
         for name, ch in zip(names, info["channels"]):
             click.echo(f"  {name}: min {_fmt(ch['min'])}  max {_fmt(ch['max'])}  mean {_fmt(ch['mean'])}")

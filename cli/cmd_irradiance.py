@@ -3,7 +3,7 @@ import click
 
 from .cmd_sh import bands_option, strength_option, window_option
 from .options import (cube_format_option, dds_header_option, environment_options,
-                      frame_attributes, load, output_option, output_path, say_written, size_option)
+                      file_attributes, load, output_option, output_path, say_written, size_option)
 
 
 @click.command("irradiance")
@@ -20,7 +20,8 @@ from .options import (cube_format_option, dds_header_option, environment_options
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(inputs, output, size, sh_json, method, bands, window, strength, format_, dds_header,
+def command(inputs, output, size, sh_json, method, bands, window, strength, format_, bc6h_quality,
+            dds_header,
             environment):
     """Irradiance cube map of IN: E/pi, the outgoing radiance of a white Lambertian surface.
 
@@ -51,6 +52,7 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
         cubes.append([envbake.irradiance(env, size=size, method=method, window=window,
                                          strength=strength, bands=bands, lattice=lattice)])
     attributes = {"envbake:version": envbake.__version__, "envbake:kind": "irradiance E/pi",
-                  "envbake:method": method, **meta, **frame_attributes(environment)}
-    write_cube(target, cubes, format_, dds_header, attributes, lattice=lattice)
+                  "envbake:method": method, **meta, **file_attributes(environment)}
+    write_cube(target, cubes, format_, dds_header, attributes, lattice=lattice,
+               bc6h_quality=bc6h_quality)
     say_written(output, target)

@@ -2,7 +2,7 @@
 import click
 
 from .options import (cube_format_option, dds_header_option, environment_options,
-                      frame_attributes, load, output_option, output_path, say_written, size_option)
+                      file_attributes, load, output_option, output_path, say_written, size_option)
 
 
 def prefilter_options(f):
@@ -28,7 +28,8 @@ def prefilter_options(f):
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(inputs, output, size, levels, samples, source_size, clamp, format_, dds_header,
+def command(inputs, output, size, levels, samples, source_size, clamp, format_, bc6h_quality,
+            dds_header,
             environment):
     """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2.
 
@@ -61,7 +62,8 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
     attributes = {"envbake:version": envbake.__version__,
                   "envbake:kind": "GGX prefiltered specular (split-sum first factor)",
                   "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness),
-                  "envbake:alpha": "perceptual roughness squared", **frame_attributes(environment)}
+                  "envbake:alpha": "perceptual roughness squared", **file_attributes(environment)}
     write_cube(target, cubes, format_, dds_header, attributes,
-               [{"envbake:source": p} for p in inputs], lattice=lattice_for(target))
+               [{"envbake:source": p} for p in inputs], lattice=lattice_for(target),
+               bc6h_quality=bc6h_quality)
     say_written(output, target)

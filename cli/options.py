@@ -36,10 +36,21 @@ output_space_option = click.option(
 dds_header_option = click.option(
     "--dds-header", type=click.Choice(["dx10", "legacy"]), default="dx10", show_default=True,
     help="DDS header: DX10, or the pre-DX10 D3DFMT codes where one exists.")
-cube_format_option = click.option(
-    "--format", "format_", type=click.Choice(["rgba16f", "rgba32f", "r11g11b10f", "rgb9e5"]),
-    default="rgba16f", show_default=True,
-    help="Pixel format (DDS). EXR holds rgba16f as half, rgba32f as float.")
+CUBE_FORMATS = ["rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"]
+bc6h_quality_option = click.option(
+    "--bc6h-quality", type=click.Choice(["veryfast", "fast", "basic", "slow", "veryslow"]),
+    default="basic", show_default=True,
+    help="BC6H encoder profile (Intel ISPC Texture Compressor), with --format bc6h.")
+
+
+def cube_format_option(f):
+    """--format (the pixel format of a cube map or image) and --bc6h-quality."""
+    f = bc6h_quality_option(f)
+    return click.option(
+        "--format", "format_", type=click.Choice(CUBE_FORMATS), default="rgba16f",
+        show_default=True,
+        help="Pixel format (DDS, KTX2; bc6h: 4x4 blocks, 8x smaller). EXR holds rgba16f as "
+             "half, rgba32f as float.")(f)
 
 
 frame_options = [
@@ -78,11 +89,16 @@ def load(path, environment):
                             mirror=o["mirror"])
 
 
-def frame_attributes(environment):
-    """File metadata recording the frame options (only when they are not the identity)."""
+def file_attributes(environment):
+    """File metadata (EXR attributes, KTX2 key/values) recording the colour space the texels
+    are in and the frame options (when they are not the identity)."""
+    from envbake.lighting.colour import canonical_name
     from envbake.sphere import frames
     o = (environment["rotate"], environment["up"], environment["mirror"])
-    return {} if frames.is_identity(*o) else {"envbake:frame": frames.summary(*o)}
+    attributes = {"envbake:colour_space": canonical_name(environment["output_space"])}
+    if not frames.is_identity(*o):
+        attributes["envbake:frame"] = frames.summary(*o)
+    return attributes
 
 
 # --------------------------------------------------------------------------- default outputs

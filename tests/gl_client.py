@@ -188,9 +188,31 @@ def walk_dds(data, cube_index=0):
     return dxgi, width, height, [Surfaces(t, s) for t, s in zip(table, sizes)], cube
 
 
-def upload_dds(gl, path, cube_index=0):
-    """The GL texture of a DDS file's bytes, uploaded as they are."""
-    dxgi, width, height, levels, cube = walk_dds(open(path, "rb").read(), cube_index)
+VK_FORMATS = {97: 10, 109: 2, 122: 26, 123: 67, 143: 95, 83: 34, 103: 16}   # VkFormat -> DXGI
+
+
+def walk_ktx2(data, cube_index=0):
+    """(dxgi, width, height, levels [Surfaces per level], cube) of a KTX2 file's bytes, from
+    its header and level index alone (KTX 2.0: level data per level, layer-major then face)."""
+    assert data[:12] == b"\xabKTX 20\xbb\r\n\x1a\n"
+    vk, _, width, height, _, layers, faces, levels = struct.unpack("<8I", data[12:44])
+    texel = DDS_FORMATS[VK_FORMATS[vk]][0]
+    table = []
+    for m in range(max(1, levels)):
+        offset, length, _ = struct.unpack("<3Q", data[80 + 24 * m:104 + 24 * m])
+        size = max(1, width >> m)
+        per_face = surface_bytes(size, texel)
+        assert length == per_face * faces * max(1, layers)
+        start = offset + cube_index * faces * per_face
+        table.append(Surfaces([data[start + f * per_face:start + (f + 1) * per_face]
+                               for f in range(faces)], size))
+    return VK_FORMATS[vk], width, height, table, faces == 6
+
+
+def upload_file(gl, path, cube_index=0):
+    """The GL texture of a DDS or KTX2 file's bytes, uploaded as they are."""
+    walk = walk_ktx2 if str(path).endswith(".ktx2") else walk_dds
+    dxgi, width, height, levels, cube = walk(open(path, "rb").read(), cube_index)
     _, internal, fmt, typ = DDS_FORMATS[dxgi]
     g = gl.gl
     internal = getattr(g, internal) if isinstance(internal, str) else internal

@@ -3,7 +3,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from envbake.io import dds
+from envbake.io import dds, formats
 from envbake.errors import InputError, UsageError
 
 from conftest import nvddsinfo
@@ -44,12 +44,12 @@ def test_packed_round_trip_within_precision(fmt, rel):
 
 def test_packed_formats_special_values():
     v = np.array([[0, 0, 0], [1, 2, 0.5], [65024, 1e9, 6.1e-5], [-3, 1e-9, 3.0e-7]], np.float32)
-    out = dds.unpack_r11g11b10f(dds.pack_r11g11b10f(v))
+    out = formats.unpack_r11g11b10f(formats.pack_r11g11b10f(v))
     np.testing.assert_array_equal(out[0], 0)
     np.testing.assert_array_equal(out[1], [1, 2, 0.5])
     assert out[2, 0] == 65024 and out[2, 1] == 65024 and out[2, 2] == pytest.approx(6.1e-5, rel=2 ** -5)
     assert out[3, 0] == 0 and out[3, 1] == 0
-    e = dds.unpack_rgb9e5(dds.pack_rgb9e5(v))
+    e = formats.unpack_rgb9e5(formats.pack_rgb9e5(v))
     np.testing.assert_array_equal(e[1], [1, 2, 0.5])
     assert e[2, 1] == 65408
 
@@ -77,8 +77,11 @@ def test_reader_names_unsupported_formats_and_truncation():
     data = bytearray(dds.encode_dds(_cube_chain(), "rgba16f", cube=True))
     with pytest.raises(InputError, match="truncated"):
         dds.decode_dds(bytes(data[:-10]), "x.dds")
-    data[128:132] = (95).to_bytes(4, "little")       # BC6H_UF16
-    with pytest.raises(InputError, match=r"DXGI 95 \(BC6H_UF16\)"):
+    data[128:132] = (96).to_bytes(4, "little")       # BC6H_SF16: signed, not written or read
+    with pytest.raises(InputError, match=r"DXGI 96 \(BC6H_SF16\)"):
+        dds.decode_dds(bytes(data), "x.dds")
+    data[128:132] = (95).to_bytes(4, "little")       # BC6H_UF16: written, not decoded
+    with pytest.raises(InputError, match="holds BC6H-compressed texels"):
         dds.decode_dds(bytes(data), "x.dds")
     with pytest.raises(InputError, match="not a DDS"):
         dds.decode_dds(b"hello" * 40, "x.dds")

@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 
 from envbake.io.dds import read_dds
+from envbake.io.ktx2 import read_ktx2
 from envbake.pipeline.inputs import read_cube_levels
 from envbake.pipeline.preview import _lut_lookup
 from envbake.sphere.resample import pad_pyramid, sample_cube_trilinear
 
 from conftest import DATA
-from gl_client import GL, upload_dds, walk_dds
+from gl_client import GL, upload_file, walk_dds
 
 TOLERANCE = 0.02      # colours of the direction-coded map span 0 .. 1
 
@@ -44,9 +45,9 @@ def cpu_lookup(levels, dirs, lods):
 def compare_cube(gl, path, cube_index=0, levels=None):
     """Max |GPU - CPU| over RGB at every query and lod of a cube file."""
     if levels is None:
-        d = read_dds(path)
+        d = (read_ktx2 if str(path).endswith(".ktx2") else read_dds)(path)
         levels = [lv[6 * cube_index:6 * cube_index + 6] for lv in d.levels]
-    tex = upload_dds(gl, path, cube_index) if str(path).endswith(".dds") else gl.upload_ktx2(path)
+    tex = upload_file(gl, path, cube_index)
     try:
         dirs = query_directions()
         lods = np.linspace(0, len(levels) - 1, 2 * len(levels) - 1)
@@ -81,21 +82,41 @@ def bakes(tmp_path_factory):
     assert run("prefilter", src, "-o", files["legacy"], "--size", 16, "--dds-header", "legacy").exit_code == 0
     files["array"] = folder / "array.dds"
     assert run("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["array"], "--size", 16).exit_code == 0
+    for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"):
+        for ext in (("dds", "ktx2") if fmt == "bc6h" else ("ktx2",)):
+            files[f"{ext}-{fmt}"] = folder / f"spec_{fmt}.{ext}"
+            assert run("prefilter", src, "-o", files[f"{ext}-{fmt}"], "--size", 32,
+                       "--format", fmt).exit_code == 0
+    files["ktx2-irradiance"] = folder / "irr.ktx2"
+    assert run("irradiance", src, "-o", files["ktx2-irradiance"], "--size", 16).exit_code == 0
+    files["ktx2-array"] = folder / "array.ktx2"
+    assert run("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["ktx2-array"], "--size", 16).exit_code == 0
     return files
 
 
 @pytest.mark.parametrize("kind", ["prefilter-rgba16f", "prefilter-rgba32f", "prefilter-r11g11b10f",
-                                  "prefilter-rgb9e5", "irradiance", "convert", "legacy"])
-def test_dds_cube_maps_sample_in_opengl_as_envbake_reads_them(gl, bakes, kind):
+                                  "prefilter-rgb9e5", "irradiance", "convert", "legacy",
+                                  "ktx2-rgba16f", "ktx2-rgba32f", "ktx2-r11g11b10f", "ktx2-rgb9e5",
+                                  "ktx2-irradiance"])
+def test_cube_maps_sample_in_opengl_as_envbake_reads_them(gl, bakes, kind):
     assert compare_cube(gl, bakes[kind]) < TOLERANCE, gl.renderer
 
 
-def test_dds_cube_map_arrays_sample_cube_by_cube(gl, bakes):
-    d = read_dds(bakes["array"])
+@pytest.mark.parametrize("kind", ["array", "ktx2-array"])
+def test_cube_map_arrays_sample_cube_by_cube(gl, bakes, kind):
+    d = (read_ktx2 if kind.startswith("ktx2") else read_dds)(bakes[kind])
     for k in range(2):
         levels = [lv[6 * k:6 * k + 6] for lv in d.levels]
         scale = max(float(lv[..., :3].max()) for lv in levels)
-        assert compare_cube(gl, bakes["array"], k, levels) < TOLERANCE * max(1.0, scale)
+        assert compare_cube(gl, bakes[kind], k, levels) < TOLERANCE * max(1.0, scale)
+
+
+@pytest.mark.parametrize("ext", ["dds", "ktx2"])
+def test_bc6h_cube_maps_sample_like_their_uncompressed_bake(gl, bakes, ext):
+    """The driver decodes the BPTC blocks of every level; they agree with the rgba32f bake of
+    the same input within BC6H's error (a wrong face or level would be off by order 1)."""
+    levels = read_dds(bakes["prefilter-rgba32f"]).levels
+    assert compare_cube(gl, bakes[f"{ext}-bc6h"], 0, levels) < 0.06
 
 
 @pytest.mark.parametrize("face", range(6))
@@ -123,7 +144,7 @@ def test_a_flipped_face_fails(gl, bakes, face, tmp_path):
 def test_the_lut_samples_at_nov_roughness(gl, tmp_path, run, fmt):
     out = tmp_path / "lut.dds"
     assert run("lut", "-o", out, "--size", 32, "--samples", 256, "--format", fmt).exit_code == 0
-    tex = upload_dds(gl, out)
+    tex = upload_file(gl, out)
     lut = read_dds(out).levels[0][0]
     rng = np.random.default_rng(1)
     uv = np.concatenate([rng.uniform(0, 1, (300, 2)), [[0.02, 0.5], [0.99, 0.01], [0.5, 0.98]]])

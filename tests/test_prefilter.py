@@ -210,4 +210,4 @@ def test_prefilter_options_clamp_source_size_formats(run, tmp_path):
             "--dds-header", "legacy")
     assert r.exit_code == 2 and "no D3DFMT code" in r.stderr
     r = run("prefilter", src, "-o", tmp_path / "x.hdr", "--size", 16)
-    assert r.exit_code == 2 and ".dds or .exr" in r.stderr
+    assert r.exit_code == 2 and ".dds, .ktx2 or .exr" in r.stderr

@@ -17,34 +17,14 @@ from ..config import IRRADIANCE_SIZE, LUT_SAMPLES, LUT_SIZE, SH_BANDS, SPECULAR_
 from ..errors import UsageError
 from ..io import sh_json
 from ..io.atomic import write_bytes
-from ..lighting import colour, harmonics
+from ..lighting import colour
 from ..sphere import frames
 from ..lighting.specular import (DEFAULT_SAMPLES, default_levels, default_source_size,
                                  roughness_of_levels)
+from .conventions import CONVENTIONS
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, prefilter, sh
 from .outputs import exr_pixel_type, refuse_inputs, write_cube, write_lut
-
-CONVENTIONS = {
-    "world": "right-handed, +Y up; directions are unit vectors (x, y, z)",
-    "cube_faces": "+X, -X, +Y, -Y, +Z, -Z (index 0..5); face texel (col i, row j) of an n x n face "
-                  "has sc = 2(i+.5)/n - 1, tc = 2(j+.5)/n - 1 and looks along +X: (1, -tc, -sc), "
-                  "-X: (-1, -tc, sc), +Y: (sc, 1, tc), -Y: (sc, -1, -tc), +Z: (sc, -tc, 1), "
-                  "-Z: (-sc, -tc, -1); row 0 stored first (OpenGL / Direct3D cube maps as uploaded)",
-    "latlong": "u = (1 + atan2(x, -z)/pi)/2, v = acos(y)/pi, row 0 at the top (cmft)",
-    "sh_basis": harmonics.BASIS_SENTENCE,
-    "irradiance": "every irradiance map and the 'irradiance' SH rows store E/pi, the outgoing "
-                  "radiance of a white Lambertian surface",
-    "specular": "level i of L holds perceptual roughness i/(L-1), alpha = roughness^2; n = v = r; "
-                "GGX D(h) (r.l) weighted mean of the radiance",
-    "brdf_lut": "column c: NoV = (c+.5)/N; row r (row 0 first in the file): roughness (r+.5)/N, "
-                "alpha = roughness^2; GGX, height-correlated Smith, Schlick Fresnel",
-    "openexr_cube": "OpenEXR cube env maps (.exr, envmap = cube) hold OpenEXR's faces (ImfEnvmap): "
-                    "pixel (i, j) of an n x n face has u = 2i/(n-1) - 1, v = 2j/(n-1) - 1 and looks "
-                    "along +X: (1, -v, u), -X: (-1, -v, -u), +Y: (u, 1, -v), -Y: (u, -1, v), "
-                    "+Z: (-u, -v, 1), -Z: (u, -v, -1); every texel computed at those directions",
-}
-
 
 def file_sha256(path):
     h = hashlib.sha256()
@@ -67,13 +47,17 @@ def _source_record(path, env):
 def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples=None,
          source_size=None, clamp=None, irradiance_size=IRRADIANCE_SIZE, irradiance_method="sh",
          bands=SH_BANDS, window="auto", strength=None, lut_size=LUT_SIZE, lut_samples=None,
-         multiscatter=False, cloth=False, cube_format="rgba16f", lut_format="rg16f",
+         multiscatter=False, cloth=False, cube_format="rgba16f", bc6h_quality="basic",
+         lut_format="rg16f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
-    if format not in ("dds", "exr"):
-        raise UsageError(f"--format {format!r}: bake writes dds or exr")
+    if format not in ("dds", "ktx2", "exr"):
+        raise UsageError(f"--format {format!r}: bake writes dds, ktx2 or exr")
+    if format == "exr" and cube_format not in ("rgba16f", "rgba32f"):
+        raise UsageError(f"--cube-format {cube_format}: OpenEXR holds rgba16f (half) or rgba32f "
+                         "(float); use --format dds or ktx2 for GPU formats")
     if not inputs:
         raise UsageError("bake needs at least one input")
     levels = default_levels(size) if levels is None else levels
@@ -115,16 +99,16 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         common["envbake:frame"] = frames.summary(rotate, up, mirror)
     parts = [{"envbake:source": p} for p in inputs]
     write_cube(os.path.join(out_dir, "irradiance" + ext), irradiance_cubes, cube_format, dds_header,
-               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice)
+               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice, bc6h_quality)
     write_cube(os.path.join(out_dir, "specular" + ext), specular_cubes, cube_format, dds_header,
                dict(common, **{"envbake:kind": "GGX prefiltered specular",
                                "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts,
-               lattice)
+               lattice, bc6h_quality)
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
 
-    pixel_format = cube_format if format == "dds" else exr_pixel_type(cube_format)
-    lut_pixel = ((lut_format if lut.shape[2] == 2 else lut_format.replace("rg", "rgba"))
-                 if format == "dds" else "float")
+    pixel_format = exr_pixel_type(cube_format) if format == "exr" else cube_format
+    lut_pixel = ("float" if format == "exr" else
+                 lut_format if lut.shape[2] == 2 else lut_format.replace("rg", "rgba"))
     manifest = {
         "envbake": __version__,
         "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror)),

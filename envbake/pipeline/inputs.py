@@ -10,13 +10,14 @@ import numpy as np
 
 from ..sphere.environment import Environment
 from ..errors import InputError
-from ..io import dds, images, layouts
+from ..io import dds, images, ktx2, layouts
 from ..lighting import colour
 from ..sphere.frames import frame_matrix
 from ..sphere.geometry import FACE_SHORT
 from ..sphere.resample import from_openexr_latlong
 
 log = logging.getLogger("envbake")
+GPU_CONTAINERS = {".dds": dds.read_dds, ".ktx2": ktx2.read_ktx2}
 
 
 def extension(path):
@@ -83,10 +84,11 @@ def read_raw(path):
                                  "must be square and of one size")
             faces.append(as_rgb(img))
         return ("cube", np.stack(faces), "faces", "gl")
-    if extension(path) == ".dds":
-        d = dds.read_dds(path)
+    if extension(path) in GPU_CONTAINERS:
+        d = GPU_CONTAINERS[extension(path)](path)
+        name = extension(path)[1:]
         if d.cube:
-            return ("cube", as_rgb(d.levels[0][:6]), "dds-cube", "gl")
+            return ("cube", as_rgb(d.levels[0][:6]), f"{name}-cube", "gl")
         return _environment_from_image(as_rgb(d.levels[0][0]), path) + ("gl",)
     img = images.read_image(path)
     pixels = as_rgb(img.pixels)
@@ -109,7 +111,7 @@ def read_raw(path):
 def load_environment(path, sanitize=False, input_space=None, working_space=None, rotate=0.0,
                      up="y", mirror=None):
     """Read an environment map: latlong .exr/.hdr, a cross or strip image, an OpenEXR cube env
-    map, a DDS cube map or 2D texture, or six face files given as a pattern with '{face}'
+    map, a DDS or KTX2 cube map or 2D texture, or six face files given as a pattern with '{face}'
     (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB),
     turned into the world frame by rotate/up/mirror (sphere/frames.py; exact, no
     resampling)."""
@@ -126,14 +128,14 @@ def load_environment(path, sanitize=False, input_space=None, working_space=None,
 
 
 def read_cube_levels(path):
-    """(levels [(6, n, n, 3), ...], lattice) of a cube-map file with its MIP chain: a DDS cube
-    map (its first cube), or an OpenEXR cube env map up to its `envbake:levels` (the
+    """(levels [(6, n, n, 3), ...], lattice) of a cube-map file with its MIP chain: a DDS or
+    KTX2 cube map (its first cube), or an OpenEXR cube env map up to its `envbake:levels` (the
     roughness levels; the whole chain without the attribute)."""
     path = os.fspath(path)
-    if extension(path) == ".dds":
-        d = dds.read_dds(path)
+    if extension(path) in GPU_CONTAINERS:
+        d = GPU_CONTAINERS[extension(path)](path)
         if not d.cube:
-            raise InputError(f"{path}: not a cube map (a 2D DDS texture)")
+            raise InputError(f"{path}: not a cube map (a 2D texture)")
         return [np.ascontiguousarray(as_rgb(lv[:6])) for lv in d.levels], "gl"
     img = images.read_image(path, all_levels=True)
     if img.envmap != "cube":

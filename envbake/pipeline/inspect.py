@@ -4,7 +4,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..io import dds, images, layouts
+from ..io import dds, images, ktx2, layouts
 from .inputs import extension, read_raw
 
 
@@ -28,15 +28,21 @@ def inspect_file(path):
     """What `envbake info` reports about one file, as a dict."""
     path = os.fspath(path)
     info = {"file": path}
-    if extension(path) == ".dds" and "{face}" not in path:
-        d = dds.read_dds(path)
-        info.update(container="dds", format=d.format,
-                    header="legacy" if d.legacy_header else "dx10",
+    if extension(path) in (".dds", ".ktx2") and "{face}" not in path:
+        is_dds = extension(path) == ".dds"
+        d = (dds.read_dds if is_dds else ktx2.read_ktx2)(path, decode=None)   # BC6H stays encoded
+        info.update(container=extension(path)[1:], format=d.format,
                     layout="cube" if d.cube else "2d", width=d.width, height=d.height,
-                    levels=len(d.levels), array_size=d.array_size,
-                    level_sizes=[[lv.shape[2], lv.shape[1]] for lv in d.levels])
-        info.update(statistics(d.levels[0]))
-        if not d.cube and d.array_size == 1:
+                    levels=len(d.level_sizes), level_sizes=[[w, h] for h, w in d.level_sizes])
+        if is_dds:
+            info.update(header="legacy" if d.legacy_header else "dx10", array_size=d.array_size)
+        else:
+            info.update(array_size=max(1, d.layers), layer_count=d.layers,
+                        faces=6 if d.cube else 1, key_values=d.key_values)
+        info["decoded"] = bool(d.levels)      # envbake writes BC6H but does not decode it
+        if d.levels:
+            info.update(statistics(d.levels[0]))
+        if not d.cube and info["array_size"] == 1:
             try:
                 info["environment_layout"] = layouts.detect_layout(d.width, d.height, path)
             except InputError:

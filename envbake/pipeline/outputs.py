@@ -11,9 +11,11 @@ import os
 import numpy as np
 
 from ..errors import UsageError
-from ..io import dds, images, layouts
+from ..io import dds, images, ktx2, layouts
 from ..io.atomic import write_bytes
+from ..io.formats import CUBE_FORMATS, LUT_FORMATS
 from ..sphere.resample import Source, to_cube
+from . import conventions
 from .inputs import extension
 
 
@@ -41,7 +43,8 @@ def exr_pixel_type(format):
         return "float"
     if format in ("rgba16f", "half", "rg16f"):
         return "half"
-    raise UsageError(f"--format {format} is a DDS format; OpenEXR holds rgba16f (half) or rgba32f (float)")
+    raise UsageError(f"--format {format} is a GPU format (DDS, KTX2); OpenEXR holds rgba16f "
+                     "(half) or rgba32f (float)")
 
 
 def lattice_for(path):
@@ -66,66 +69,94 @@ def exr_cube_chain(levels):
     return strips
 
 
+def _ktx2_metadata(attributes, levels=None):
+    """KTX2 key/values: envbake's attributes (strings), how many levels carry roughness, and
+    the conventions line of manifest.json."""
+    pairs = {k: str(v) for k, v in (attributes or {}).items() if k.startswith("envbake:")}
+    if levels is not None:
+        pairs["envbake:levels"] = str(levels)
+    pairs["envbake:conventions"] = conventions.one_line()
+    return pairs
+
+
+def _primaries(attributes):
+    return ktx2.PRIMARIES.get(str((attributes or {}).get("envbake:colour_space", "sRGB")), 0)
+
+
 def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None,
-               part_attributes=None, lattice="gl"):
+               part_attributes=None, lattice="gl", bc6h_quality="basic"):
     """Write cube mip chains (a list of cubes, each a list of (6, n, n, C) levels) to one .dds
-    (a cube map, or a cube-map array for several) or .exr (OpenEXR cube env map, one part per
-    cube). format: a DDS format, or for EXR 'half'/'float' (rgba16f -> half, rgba32f -> float).
-    `lattice` says which texel directions the faces were computed at; it must be the
-    container's (`lattice_for(path)`): envbake computes OpenEXR cubes at OpenEXR's own
-    directions rather than flipping faces made for OpenGL."""
+    or .ktx2 (a cube map, or a cube-map array for several) or .exr (OpenEXR cube env map, one
+    part per cube). format: a pixel format of io/formats.py (for EXR: rgba16f -> half,
+    rgba32f -> float). `lattice` says which texel directions the faces were computed at; it
+    must be the container's (`lattice_for(path)`): envbake computes OpenEXR cubes at
+    OpenEXR's own directions rather than flipping faces made for OpenGL."""
     ext = extension(path)
-    if ext in (".dds", ".exr") and lattice != lattice_for(path):
+    if ext not in (".dds", ".ktx2", ".exr"):
+        raise UsageError(f"{path}: a cube map is written as .dds, .ktx2 or .exr, not "
+                         f"{ext or 'no extension'}")
+    if lattice != lattice_for(path):
         raise UsageError(f"{path}: faces computed on the {lattice!r} lattice cannot go into a "
                          f"{ext} cube, which holds the {lattice_for(path)!r} lattice; compute them "
                          f"with lattice={lattice_for(path)!r}")
+    if ext in (".dds", ".ktx2") and format not in CUBE_FORMATS:
+        raise UsageError(f"--format {format} cannot hold a cube map; use one of "
+                         f"{', '.join(CUBE_FORMATS)}")
+    levels = [np.concatenate([c[m] for c in cubes]) for m in range(len(cubes[0]))]
     if ext == ".dds":
-        if format not in dds.WRITABLE_CUBE:
-            raise UsageError(f"--format {format} cannot hold a cube map; use one of "
-                             f"{', '.join(dds.WRITABLE_CUBE)}")
-        levels = [np.concatenate([c[m] for c in cubes]) for m in range(len(cubes[0]))]
         write_bytes(path, dds.encode_dds(levels, format, cube=True, legacy=(dds_header == "legacy"),
-                                         target=path))
-    elif ext == ".exr" and len(cubes) == 1:
+                                         target=path, bc6h_quality=bc6h_quality))
+    elif ext == ".ktx2":
+        sources = [p.get("envbake:source") for p in (part_attributes or []) if p.get("envbake:source")]
+        attrs = dict(attributes or {}, **({"envbake:source": ", ".join(sources)} if sources else {}))
+        write_bytes(path, ktx2.encode_ktx2(levels, format, cube=True, array=len(cubes) > 1,
+                                           key_values=_ktx2_metadata(attrs, len(cubes[0])),
+                                           target=path, bc6h_quality=bc6h_quality,
+                                           primaries=_primaries(attributes)))
+    elif len(cubes) == 1:
         attrs = dict(attributes or {}, **(part_attributes or [{}])[0])
         attrs["envbake:levels"] = len(cubes[0])
         images.write_exr_cube(path, exr_cube_chain(cubes[0]), exr_pixel_type(format), attrs)
-    elif ext == ".exr":
+    else:
         # an array: one part per cube (OpenImageIO cannot write MIP levels into parts)
         from ..io.exr_multipart import encode_multipart_cubes
         parts = [dict(attributes or {}, **((part_attributes or [{}] * len(cubes))[k]),
                       **{"envbake:levels": len(c), "name": f"cube{k}"}) for k, c in enumerate(cubes)]
         write_bytes(path, encode_multipart_cubes([exr_cube_chain(c) for c in cubes],
                                                  exr_pixel_type(format), parts, target=path))
-    else:
-        raise UsageError(f"{path}: a cube map is written as .dds or .exr, not {ext or 'no extension'}")
 
 
 def write_environment(path, env, layout, size, format="rgba16f", dds_header="dx10",
-                      attributes=None):
+                      attributes=None, bc6h_quality="basic"):
     """Reproject `env` and write it in `layout` (cube, latlong, hcross, vcross, hstrip, vstrip).
     size: face size for cube layouts, width for latlong (None: keep the source resolution)."""
     if layout == "latlong":
         width = size or (env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1])
-        return write_flat(path, env.latlong(width), format, dds_header, attributes)
+        return write_flat(path, env.latlong(width), format, dds_header, attributes, bc6h_quality)
     n = size or (env.pixels.shape[1] if env.kind == "cube" else max(1, env.pixels.shape[1] // 4))
     if layout == "cube":
         lattice = lattice_for(path)
         return write_cube(path, [[env.cube(n, lattice)]], format, dds_header, attributes,
-                          lattice=lattice)
+                          lattice=lattice, bc6h_quality=bc6h_quality)
     faces = env.cube(n)
     if layout not in layouts.CUBE_LAYOUTS:
         raise UsageError(f"unknown layout {layout!r}; use cube, latlong, "
                          f"{', '.join(layouts.CUBE_LAYOUTS)}")
-    return write_flat(path, layouts.layout_from_faces(faces, layout), format, dds_header, attributes)
+    return write_flat(path, layouts.layout_from_faces(faces, layout), format, dds_header, attributes,
+                      bc6h_quality)
 
 
-def write_flat(path, img, format, dds_header, attributes):
-    """One 2D image as a DDS texture or an EXR/HDR/PNG file."""
+def write_flat(path, img, format, dds_header, attributes, bc6h_quality="basic"):
+    """One 2D image as a DDS or KTX2 texture or an EXR/HDR/PNG file."""
     ext = extension(path)
     if ext == ".dds":
         return write_bytes(path, dds.encode_dds([img[None]], format, cube=False,
-                                                legacy=(dds_header == "legacy"), target=path))
+                                                legacy=(dds_header == "legacy"), target=path,
+                                                bc6h_quality=bc6h_quality))
+    if ext == ".ktx2":
+        return write_bytes(path, ktx2.encode_ktx2([img[None]], format, key_values=_ktx2_metadata(attributes),
+                                                  target=path, bc6h_quality=bc6h_quality,
+                                                  primaries=_primaries(attributes)))
     return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
                               attributes)
 
@@ -138,13 +169,17 @@ def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
     attributes = {"envbake:kind": "split-sum BRDF LUT", "envbake:channels": layout
                   + (", B = Charlie sheen DFG" if lut.shape[2] == 3 else ""),
                   "envbake:axes": "column = NoV (c+.5)/N, row 0 first = roughness (r+.5)/N, alpha = roughness^2"}
-    if ext == ".dds":
+    if ext in (".dds", ".ktx2"):
         if lut.shape[2] == 3:
             format = {"rg16f": "rgba16f", "rg32f": "rgba32f"}.get(format, format)
-        elif format not in dds.WRITABLE_LUT:
+        if format not in LUT_FORMATS:
             raise UsageError(f"--format {format} is not a LUT format; use rg16f or rg32f")
-        write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
-                                         legacy=(dds_header == "legacy"), target=path))
+        if ext == ".dds":
+            write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
+                                             legacy=(dds_header == "legacy"), target=path))
+        else:
+            write_bytes(path, ktx2.encode_ktx2([lut[None]], format, key_values=_ktx2_metadata(attributes),
+                                               target=path, primaries=0))
     elif ext == ".exr":
         images.write_image(path, lut, "float", attributes)
     elif ext == ".png":
@@ -152,4 +187,5 @@ def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
         rgb[..., :lut.shape[2]] = lut
         images.write_image(path, np.clip(rgb, 0, 1), "uint16")
     else:
-        raise UsageError(f"{path}: a LUT is written as .exr, .dds or .png, not {ext or 'no extension'}")
+        raise UsageError(f"{path}: a LUT is written as .exr, .dds, .ktx2 or .png, not "
+                         f"{ext or 'no extension'}")

@@ -48,9 +48,9 @@ class BakeData:
 # --------------------------------------------------------------------------- inputs
 
 def _read_lut(path):
-    if path.lower().endswith(".dds"):
-        from ..io.dds import read_dds
-        return read_dds(path).levels[0][0]
+    if path.lower().endswith((".dds", ".ktx2")):
+        from .inputs import GPU_CONTAINERS
+        return GPU_CONTAINERS[os.path.splitext(path)[1].lower()](path).levels[0][0]
     from ..io.images import read_image
     return read_image(path).pixels
 
