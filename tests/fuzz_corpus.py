@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from envbake.io import dds
+from envbake.io import dds, ktx2
 from envbake.io.images import write_image
 from envbake.io.layouts import layout_from_faces
 from envbake.sphere.geometry import FACE_SHORT, cube_directions, latlong_directions
@@ -42,6 +42,12 @@ def write_corpus(folder, run_cli=None):
         with open(name, "wb") as f:
             f.write(dds.encode_dds(levels, fmt, cube=cube, legacy=legacy))
         files[f"dds-{fmt}"] = name
+    for fmt, cube in (("rgba16f", True), ("rgb9e5", True), ("rg16f", False)):
+        name = p(f"{fmt}{'_cube' if cube else ''}.ktx2")
+        levels = [faces, faces[:, ::2, ::2]] if cube else [latlong[None, ..., :2]]
+        with open(name, "wb") as f:
+            f.write(ktx2.encode_ktx2(levels, fmt, cube=cube))
+        files[f"ktx2-{fmt}"] = name
     for short, face in zip(FACE_SHORT, faces):
         write_image(p(f"sky_{short}.exr"), face, "half")
     files["faces"] = p("sky_{face}.exr")
