@@ -18,6 +18,9 @@ _LAZY = {
     "bake": ("api", "bake"),
     "set_threads": ("api", "set_threads"),
     "frame_matrix": ("sphere.frames", "frame_matrix"),
+    "ltc_tables": ("api", "ltc_tables"),
+    "ltc_shade": ("api", "ltc_shade"),
+    "polygon_irradiance": ("api", "polygon_irradiance"),
     "SHCoefficients": ("api", "SHCoefficients"),
     "api": ("api", None),
 }

@@ -6,6 +6,7 @@
     irr = envbake.irradiance(env, size=32)         # (6, 32, 32, 3) E/pi
     spec = envbake.prefilter(env, size=256)        # list of (6, n, n, 3), one per roughness
     lut = envbake.brdf_lut(size=128)               # (128, 128, 2) scale, bias
+    t1, t2 = envbake.ltc_tables(size=64)           # LTC tables for polygonal lights
     envbake.bake("sky.exr", "out/")                # every file and manifest.json
 
 The work is done in pipeline/ (reading, the jobs, writing, bake); this module only gathers the
@@ -14,11 +15,12 @@ public names.
 import os
 
 from .pipeline.inputs import load_environment
-from .pipeline.jobs import SHCoefficients, brdf_lut, irradiance, prefilter, set_threads, sh
+from .pipeline.jobs import (SHCoefficients, brdf_lut, irradiance, ltc_shade, ltc_tables,
+                            polygon_irradiance, prefilter, set_threads, sh)
 from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
-           "brdf_lut", "bake", "set_threads"]
+           "brdf_lut", "bake", "set_threads", "ltc_tables", "ltc_shade", "polygon_irradiance"]
 
 
 def bake(inputs, out_dir, **options):

@@ -174,3 +174,114 @@ def charlie_dfg(size, n_theta=2048, n_phi=256):
             V = 1 / (4 * (NoL + NoV - NoL * NoV))
             out[r, c] = np.sum(np.where(ok, D * V * NoL * 4 * VoH * dh, 0))
     return out
+
+
+# ------------------------------------------------------------------ polygonal lights
+
+def ray_hits_polygon(dirs, vertices):
+    """Which unit directions (M, 3) from the origin pass through a convex planar polygon."""
+    v = np.asarray(vertices, np.float64)
+    nl = np.cross(v[1] - v[0], v[2] - v[0])
+    denom = dirs @ nl
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (v[0] @ nl) / denom
+    hit = (t > 0) & np.isfinite(t)
+    x = dirs * np.where(hit, t, 0)[:, None]
+    sign = None
+    for i in range(len(v)):
+        a, b = v[i], v[(i + 1) % len(v)]
+        s = np.cross(b - a, x - a) @ nl
+        sign = s >= 0 if sign is None else sign
+        hit &= (s >= 0) == sign if i == 0 else (s >= 0) == (np.cross(v[1] - v[0], x - v[0]) @ nl >= 0)
+    return hit
+
+
+def _vndf(v, u1, u2, alpha):
+    """Heitz 2018's visible-normal warp, written out in numpy (v in the +z frame)."""
+    vh = np.array([alpha * v[0], alpha * v[1], v[2]])
+    vh /= np.linalg.norm(vh)
+    lensq = vh[0] ** 2 + vh[1] ** 2
+    t1 = np.array([-vh[1], vh[0], 0.0]) / np.sqrt(lensq) if lensq > 0 else np.array([1.0, 0, 0])
+    t2 = np.cross(vh, t1)
+    r = np.sqrt(u1)
+    phi = 2 * np.pi * u2
+    p1, p2 = r * np.cos(phi), r * np.sin(phi)
+    s = 0.5 * (1 + vh[2])
+    p2 = (1 - s) * np.sqrt(np.maximum(0, 1 - p1 * p1)) + s * p2
+    p3 = np.sqrt(np.maximum(0, 1 - p1 * p1 - p2 * p2))
+    nh = p1[:, None] * t1 + p2[:, None] * t2 + p3[:, None] * vh
+    ne = np.stack([alpha * nh[:, 0], alpha * nh[:, 1], np.maximum(0, nh[:, 2])], -1)
+    return ne / np.linalg.norm(ne, axis=1, keepdims=True)
+
+
+def smith_lambda(mu, alpha):
+    mu = np.clip(mu, 1e-12, 1)
+    return 0.5 * (-1 + np.sqrt(1 + alpha * alpha * (1 - mu * mu) / (mu * mu)))
+
+
+def polygon_ggx(normal, view, alpha, vertices, grid=1024, f0=None, chunk=1 << 18):
+    """The integral of f(v, l) (n.l) over the polygon's solid angle (GGX, height-correlated
+    Smith, F = 1 or Schlick with f0), by quadrature of the visible-normal warp on a
+    grid x grid midpoint lattice: f (n.l) / pdf = G2 / G1, times 'l passes through it'."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    v = np.asarray(view, float) / np.linalg.norm(view)
+    t1 = v - n * (v @ n)
+    t1 = t1 / np.linalg.norm(t1) if np.linalg.norm(t1) > 1e-12 else np.cross(n, [1.0, 0, 0] if abs(n[0]) < .9 else [0, 1.0, 0])
+    t1 /= np.linalg.norm(t1)
+    basis = np.stack([t1, np.cross(n, t1), n])
+    vl = basis @ v
+    local = (np.asarray(vertices, float)) @ basis.T
+    u = (np.arange(grid) + 0.5) / grid
+    U1, U2 = [a.ravel() for a in np.meshgrid(u, u)]
+    total = 0.0
+    lam_v = smith_lambda(vl[2], alpha)
+    for s in range(0, U1.size, chunk):
+        h = _vndf(vl, U1[s:s + chunk], U2[s:s + chunk], alpha)
+        voh = h @ vl
+        l = 2 * voh[:, None] * h - vl
+        ok = (l[:, 2] > 0) & (voh > 0)
+        w = np.where(ok, (1 + lam_v) / (1 + lam_v + smith_lambda(l[:, 2], alpha)), 0.0)
+        if f0 is not None:
+            w = w * (f0 + (1 - f0) * (1 - np.clip(voh, 0, 1)) ** 5)
+        total += (w * ray_hits_polygon(l, local)).sum()
+    return total / U1.size
+
+
+def polygon_lambert(normal, vertices, order=48, levels=3):
+    """(1/pi) * integral of max(0, n.l) over the polygon's solid angle, by Gauss-Legendre
+    quadrature over its area (dw = cos_l dA / r^2), the polygon first clipped geometrically
+    to the half-space n.x >= 0 and cut into triangles, each split `levels` times."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    pts = np.asarray(vertices, float)
+    # geometric clipping to n.x >= 0
+    out = []
+    for i in range(len(pts)):
+        a, b = pts[i], pts[(i + 1) % len(pts)]
+        da, db = a @ n, b @ n
+        if da >= 0:
+            out.append(a)
+        if (da >= 0) != (db >= 0):
+            out.append(a + da / (da - db) * (b - a))
+    if len(out) < 3:
+        return 0.0
+    pts = np.array(out)
+    nl = np.cross(pts[1] - pts[0], pts[2] - pts[0])
+    nl /= np.linalg.norm(nl)
+    x, w = np.polynomial.legendre.leggauss(order)
+    x, w = 0.5 * (x + 1), 0.5 * w
+    total = 0.0
+    tris = [(pts[0], pts[i], pts[i + 1]) for i in range(1, len(pts) - 1)]
+    for _ in range(levels):
+        tris = [t for a, b, c in tris for t in
+                ((a, (a + b) / 2, (a + c) / 2), ((a + b) / 2, b, (b + c) / 2),
+                 ((a + c) / 2, (b + c) / 2, c), ((a + b) / 2, (b + c) / 2, (a + c) / 2))]
+    S, T = np.meshgrid(x, x, indexing="ij")
+    W = np.outer(w, w)
+    for a, b, c in tris:
+        # Duffy map of the unit square onto the triangle: p = a + s (b - a) + s t (c - b)
+        p = a + S[..., None] * (b - a) + (S * T)[..., None] * (c - b)
+        jac = S * np.linalg.norm(np.cross(b - a, c - b))
+        r2 = (p * p).sum(-1)
+        integrand = np.maximum(p @ n, 0) * np.abs(p @ nl) / (np.pi * r2 * r2)
+        total += (integrand * jac * W).sum()
+    return total

@@ -56,3 +56,95 @@ def irradiance_function(coefficients, language="glsl", name="envbakeIrradiance")
             f"// {bands} SH bands; n is a unit world-space normal (right-handed, +Y up).\n"
             f"{vec} {name}({vec} n)\n{{\n{body}\n    return max({vec}(0.0, 0.0, 0.0),\n"
             f"        {total});\n}}\n")
+
+
+# --------------------------------------------------------------------------- polygonal lights
+
+_LTC_GLSL = """\
+// envbake: polygonal lights (Heitz, Dupuy, Hill & Neubelt 2016, linearly transformed cosines)
+// for GGX with height-correlated Smith, with the tables of `envbake ltc` ({size} x {size}):
+// ltc1 = M^-1 / (M^-1)_11 as (x, y, z, w), ltc2 = (magnitude, Fresnel term, 0, sphere form
+// factor), linear filtering, clamp to edge. Vertices are world positions in order (either
+// winding: the lights are two-sided); results are for a light of unit radiance.
+
+vec2 envbakeLtcUv(float NoV, float roughness)
+{{
+    return vec2(roughness, sqrt(1.0 - clamp(NoV, 0.0, 1.0))) * {scale} + {bias};
+}}
+
+// |F| of a polygon already in a frame whose z is the normal: clipped to z >= 0, its edges
+// integrated exactly, sum acos(l_i . l_j) normalize(l_i x l_j).z / 2 pi.
+float envbakeClippedFormFactor(vec3 p[4])
+{{
+    vec3 q[5];
+    int count = 0;
+    for (int i = 0; i < 4; ++i) {{
+        vec3 a = p[i];
+        vec3 b = p[(i + 1) % 4];
+        if (a.z >= 0.0) {{ q[count] = a; count += 1; }}
+        if ((a.z >= 0.0) != (b.z >= 0.0)) {{ q[count] = a + (a.z / (a.z - b.z)) * (b - a); count += 1; }}
+    }}
+    float sum = 0.0;
+    for (int i = 0; i < count; ++i) {{
+        vec3 a = normalize(q[i]);
+        vec3 b = normalize(q[(i + 1) % count]);
+        vec3 c = cross(a, b);
+        float s = length(c);
+        if (s > 1e-12) sum += c.z * acos(clamp(dot(a, b), -1.0, 1.0)) / s;
+    }}
+    return abs(sum) * {inv_two_pi};
+}}
+
+// Lambert: E / pi of a unit-radiance quad seen from P with normal N (any tangent frame).
+float envbakePolygonIrradiance(vec3 N, vec3 P, vec3 quad[4])
+{{
+    vec3 T1 = normalize(cross(N, abs(N.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    vec3 T2 = cross(N, T1);
+    vec3 p[4];
+    for (int i = 0; i < 4; ++i) {{ vec3 d = quad[i] - P; p[i] = vec3(dot(d, T1), dot(d, T2), dot(d, N)); }}
+    return envbakeClippedFormFactor(p);
+}}
+
+// GGX specular from a unit-radiance quad: the LTC form factor times F0 t2.x + (F90 - F0) t2.y.
+vec3 envbakeLtcSpecular(sampler2D ltc1, sampler2D ltc2, vec3 N, vec3 V, vec3 P, float roughness,
+                        vec3 f0, float f90, vec3 quad[4])
+{{
+    float NoV = clamp(dot(N, V), 0.0, 1.0);
+    vec2 uv = envbakeLtcUv(NoV, roughness);
+    vec4 t1 = texture(ltc1, uv);
+    vec4 t2 = texture(ltc2, uv);
+    mat3 Minv = mat3(vec3(t1.x, 0.0, t1.y), vec3(0.0, 1.0, 0.0), vec3(t1.z, 0.0, t1.w));
+    vec3 T1 = V - N * dot(V, N);
+    T1 = dot(T1, T1) > 1e-24 ? normalize(T1)
+        : normalize(cross(N, abs(N.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    vec3 T2 = cross(N, T1);
+    vec3 p[4];
+    for (int i = 0; i < 4; ++i) {{
+        vec3 d = quad[i] - P;
+        p[i] = Minv * vec3(dot(d, T1), dot(d, T2), dot(d, N));
+    }}
+    return envbakeClippedFormFactor(p) * (f0 * t2.x + (vec3(f90) - f0) * t2.y);
+}}
+"""
+
+_HLSL_WORDS = (("sampler2D ltc1, sampler2D ltc2", "Texture2D ltc1, Texture2D ltc2, SamplerState ltcSampler"),
+               ("texture(ltc1, uv)", "ltc1.SampleLevel(ltcSampler, uv, 0.0)"),
+               ("texture(ltc2, uv)", "ltc2.SampleLevel(ltcSampler, uv, 0.0)"),
+               ("vec3(f90)", "(float3)f90"),
+               ("vec2", "float2"), ("vec3", "float3"), ("vec4", "float4"))
+
+
+def ltc_functions(language="glsl", size=64):
+    """GLSL (4.x / ES 3) or HLSL source of the table lookup, Lambert's form factor of a quad
+    and the LTC specular of a quad, as lighting/polygon.py computes them."""
+    src = _LTC_GLSL.format(size=size, scale=repr((size - 1) / size), bias=repr(0.5 / size),
+                           inv_two_pi=repr(1.0 / (2.0 * math.pi)))
+    if language == "glsl":
+        return src
+    src = src.replace("mat3 Minv = mat3(vec3(t1.x, 0.0, t1.y), vec3(0.0, 1.0, 0.0), vec3(t1.z, 0.0, t1.w));",
+                      "float3x3 Minv = float3x3(t1.x, 0.0, t1.z, 0.0, 1.0, 0.0, t1.y, 0.0, t1.w);")
+    src = src.replace("p[i] = Minv * vec3(dot(d, T1), dot(d, T2), dot(d, N));",
+                      "p[i] = mul(Minv, vec3(dot(d, T1), dot(d, T2), dot(d, N)));")
+    for a, b in _HLSL_WORDS:
+        src = src.replace(a, b)
+    return src

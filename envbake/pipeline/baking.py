@@ -23,8 +23,9 @@ from ..lighting.specular import (DEFAULT_SAMPLES, default_levels, default_source
                                  roughness_of_levels)
 from .conventions import CONVENTIONS
 from .inputs import load_environment
-from .jobs import brdf_lut, irradiance, prefilter, sh
-from .outputs import exr_pixel_type, refuse_inputs, write_cube, write_lut
+from .jobs import brdf_lut, irradiance, ltc_tables, prefilter, sh
+from .outputs import (LTC_AXES, LTC_TABLE_KINDS, exr_pixel_type, ltc_paths, refuse_inputs,
+                      write_cube, write_ltc, write_lut)
 
 def file_sha256(path):
     h = hashlib.sha256()
@@ -48,7 +49,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          source_size=None, clamp=None, irradiance_size=IRRADIANCE_SIZE, irradiance_method="sh",
          bands=SH_BANDS, window="auto", strength=None, lut_size=LUT_SIZE, lut_samples=None,
          multiscatter=False, cloth=False, cube_format="rgba16f", bc6h_quality="basic",
-         lut_format="rg16f",
+         lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
@@ -64,9 +65,10 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     ext = f".{format}"
     lut_name = "brdf_lut" + ext
     lattice = "exr" if format == "exr" else "gl"
+    ltc_names = [os.path.basename(p) for p in ltc_paths("ltc" + ext)] if ltc else []
     refuse_inputs([os.path.join(out_dir, name) for name in
-                   ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json")],
-                  inputs)
+                   ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json",
+                    *ltc_names)], inputs)
     os.makedirs(out_dir, exist_ok=True)
     sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
     for path in inputs:
@@ -105,6 +107,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                                "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts,
                lattice, bc6h_quality)
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
+    if ltc:
+        write_ltc(os.path.join(out_dir, "ltc" + ext), ltc_tables(ltc_size), ltc_format)
 
     pixel_format = exr_pixel_type(cube_format) if format == "exr" else cube_format
     lut_pixel = ("float" if format == "exr" else
@@ -140,7 +144,11 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
              "channels": ("R = bias, G = scale + bias" if multiscatter else "R = scale, G = bias")
              + (", B = Charlie sheen DFG" if cloth else ""),
              "multiscatter": bool(multiscatter), "cloth": bool(cloth)},
-        ],
+        ] + ([{"file": ltc_names, "kind": "ltc", "container": format,
+               "pixel_format": ltc_format if format != "exr" else exr_pixel_type(ltc_format),
+               "size": ltc_size, "tables": dict(zip(ltc_names, LTC_TABLE_KINDS)),
+               "axes": LTC_AXES, "brdf": "GGX, height-correlated Smith, cosine included, F = 1",
+               "specular": "LTC form factor x (F0 t2.x + (F90 - F0) t2.y)"}] if ltc else []),
     }
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())

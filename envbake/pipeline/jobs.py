@@ -14,6 +14,7 @@ from ..sphere.environment import Environment
 from ..errors import UsageError
 from ..io import sh_json
 from ..lighting import harmonics
+from ..lighting.polygon import ltc_shade, polygon_irradiance  # noqa: F401 - the public API
 
 
 def set_threads(threads):
@@ -96,3 +97,9 @@ def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
     """The split-sum BRDF LUT, (size, size, C): column NoV, row perceptual roughness."""
     from ..lighting.lut import brdf_lut as lut
     return lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
+
+
+def ltc_tables(size=64):
+    """The two LTC tables for GGX, (size, size, 4) float32 each (lighting/ltc.py)."""
+    from ..lighting.ltc import ltc_tables as fit
+    return fit(size)

@@ -189,3 +189,40 @@ def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
     else:
         raise UsageError(f"{path}: a LUT is written as .exr, .dds, .ktx2 or .png, not "
                          f"{ext or 'no extension'}")
+
+
+LTC_TABLE_KINDS = (
+    "LTC table 1 (Heitz et al. 2016): M^-1 / (M^-1)_11 as (x, y, z, w), "
+    "M^-1 = [[x, 0, z], [0, 1, 0], [y, 0, w]]",
+    "LTC table 2: (magnitude = directional albedo with F = 1, Fresnel term, 0, "
+    "horizon-clipped sphere form factor)",
+)
+LTC_AXES = ("column a: perceptual roughness a/(N-1), alpha = roughness^2; row t (row 0 first): "
+            "sqrt(1 - NoV) = t/(N-1); sample at uv = (roughness, sqrt(1 - NoV)) (N-1)/N + 0.5/N")
+
+
+def ltc_paths(path):
+    """The two files an LTC output path names: <stem>_1<ext> and <stem>_2<ext>."""
+    stem, ext = os.path.splitext(os.fspath(path))
+    return f"{stem}_1{ext}", f"{stem}_2{ext}"
+
+
+def write_ltc(path, tables, format="rgba32f"):
+    """Write the two LTC tables (N, N, 4) as <stem>_1 and <stem>_2 (.dds, .ktx2 or .exr, as
+    Heitz's ltc_1/ltc_2 and three.js's LTC_MAT_1/2): the two textures a shader binds.
+    Returns the two paths."""
+    ext = extension(path)
+    if ext not in (".dds", ".ktx2", ".exr"):
+        raise UsageError(f"{path}: LTC tables are written as .dds, .ktx2 or .exr, not "
+                         f"{ext or 'no extension'}")
+    if format not in ("rgba32f", "rgba16f"):
+        raise UsageError(f"--format {format}: LTC tables are rgba32f or rgba16f")
+    paths = ltc_paths(path)
+    for target, table, kind in zip(paths, tables, LTC_TABLE_KINDS):
+        attributes = {"envbake:kind": kind, "envbake:axes": LTC_AXES,
+                      "envbake:brdf": "GGX, height-correlated Smith, cosine included, F = 1"}
+        if ext == ".exr":
+            images.write_image(target, table, exr_pixel_type(format), attributes)
+        else:
+            write_flat(target, table, format, "dx10", attributes)
+    return paths

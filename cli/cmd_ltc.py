@@ -1,0 +1,40 @@
+"""envbake ltc: the LTC tables of GGX for polygonal lights, or the shader code that uses them."""
+import click
+
+from .options import output_path, say_written
+
+
+@click.command("ltc")
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="Output: X.dds/.ktx2/.exr writes X_1 and X_2 (tables 1 and 2); with "
+                   "--format glsl/hlsl, the shader file (default: standard output).")
+@click.option("--size", type=click.IntRange(2, 1024), default=64, show_default=True,
+              help="Width and height of the tables (64: what existing shaders expect).")
+@click.option("--format", "format_", type=click.Choice(["rgba32f", "rgba16f", "glsl", "hlsl"]),
+              default="rgba32f", show_default=True,
+              help="Pixel format of the tables, or a shader language for the functions.")
+def command(output, size, format_):
+    """Fit the linearly transformed cosines of GGX (Heitz et al. 2016) and write their two
+    tables, drop-in for Heitz's ltc_1/ltc_2 and three.js's LTC_MAT_1/2; without -o,
+    ltc_1.dds and ltc_2.dds in the current directory.
+
+    \b
+      $ envbake ltc
+      $ envbake ltc -o out/ltc.exr --size 64
+      $ envbake ltc --format glsl > ltc.glsl
+    """
+    if format_ in ("glsl", "hlsl"):
+        from envbake.lighting.shaders import ltc_functions
+        text = ltc_functions(format_, size)
+        if output is None:
+            click.echo(text, nl=False)
+            return
+        from envbake.io.atomic import write_bytes
+        write_bytes(output, text.encode())
+        return
+    import envbake
+    from envbake.pipeline.outputs import write_ltc
+    target = output_path(output, [], fixed="ltc.dds")
+    paths = write_ltc(target, envbake.ltc_tables(size), format_)
+    for path in paths:
+        say_written(output, path)
