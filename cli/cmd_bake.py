@@ -34,12 +34,14 @@ from .progress import level_progress
 @click.option("--multiscatter", is_flag=True, help="LUT for multiple-scattering compensation.")
 @click.option("--cloth", is_flag=True, help="Add the Charlie sheen term to the LUT.")
 @click.option("--ltc", is_flag=True, help="Add the LTC tables for polygonal lights (ltc_1, ltc_2).")
+@click.option("--ltc-size", type=click.IntRange(2, 1024), default=64, show_default=True,
+              help="Size of the LTC tables.")
 @dds_header_option
 @environment_options
 def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, ltc, dds_header, environment):
+            lut_format, multiscatter, cloth, ltc, ltc_size, dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -77,7 +79,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
                      samples=samples, source_size=source_size, clamp=clamp,
                      irradiance_size=irradiance_size, irradiance_method=irradiance_method,
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
-                     lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc,
+                     lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,
                      cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
                      dds_header=dds_header,
                      sanitize=environment["sanitize"], input_space=environment["input_space"],

@@ -3,7 +3,7 @@ photographed HDRIs; each found or, outside CI, skipped with the reason.
 
 In CI (`.ci/run` sets ENVBAKE_CI=1) a missing client fails the test instead: a real-client
 test that skips proves nothing. `.ci/run` installs them: Debian's libnvtt-bin (nvddsinfo),
-openexr (exrenvmap, exrheader) and Mesa's EGL/OpenGL; npm's ktx-parse and @pmndrs/assets
+openexr (exrenvmap, exrheader), glslang-tools (glslangValidator) and Mesa's EGL/OpenGL; npm's ktx-parse and @pmndrs/assets
 into .ci/npm (or wherever ENVBAKE_NPM points).
 """
 import base64

@@ -44,3 +44,10 @@ def direction_latlong(latlong_file):
 def nvddsinfo():
     from clients import executable
     return executable("nvddsinfo", "libnvtt-bin")
+
+
+@pytest.fixture(scope="session")
+def ltc64():
+    """The default LTC tables, fitted once for the session."""
+    import envbake
+    return envbake.ltc_tables(64)

@@ -155,3 +155,63 @@ def test_the_lut_samples_at_nov_roughness(gl, tmp_path, run, fmt):
     # read with the axes swapped it would not agree: the test tells them apart
     transposed = np.array([_lut_lookup(lut, r, NoV) for NoV, r in uv])
     assert np.abs(gpu - transposed).max() > 0.05
+
+
+def test_ltc_glsl_in_the_driver_matches_the_library(gl, ltc64, run):
+    """`envbake ltc --format glsl` compiled by the driver, sampling the tables uploaded as
+    textures (RGBA32F, linear, clamp to edge), agrees with envbake.ltc_shade and
+    envbake.polygon_irradiance on the test rectangles."""
+    import ltc_cases
+    import envbake
+    src = run("ltc", "--format", "glsl").stdout
+    program = gl.ctx.compute_shader("#version 430\n" + src + """
+layout(local_size_x = 16) in;
+layout(std430, binding = 0) buffer Cases { vec4 data[]; };     // per case: 7 vec4
+layout(std430, binding = 1) buffer Results { vec4 result[]; };
+uniform sampler2D ltc1;
+uniform sampler2D ltc2;
+uniform int count;
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(count)) return;
+    vec4 a = data[7u * i], b = data[7u * i + 1u], c = data[7u * i + 2u];
+    vec3 quad[4] = vec3[4](data[7u * i + 3u].xyz, data[7u * i + 4u].xyz, data[7u * i + 5u].xyz,
+                           data[7u * i + 6u].xyz);
+    vec3 spec = envbakeLtcSpecular(ltc1, ltc2, a.xyz, b.xyz, c.xyz, a.w, vec3(b.w), 1.0, quad);
+    result[i] = vec4(spec, envbakePolygonIrradiance(a.xyz, c.xyz, quad));
+}
+""")
+    g = gl.gl
+    textures = [gl.upload_2d(np.ascontiguousarray(t, np.float32).tobytes(), 64, 64, g.GL_RGBA32F,
+                             g.GL_RGBA, g.GL_FLOAT) for t in ltc64]
+    rng = np.random.default_rng(3)
+    rows, want = [], []
+    for r, NoV, kind, verts in ltc_cases.cases()[::3]:
+        view = ltc_cases.view(NoV)
+        # a random frame and position, so the shader's own frame construction is exercised
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        p = rng.normal(size=3)
+        n, v, quad = q @ np.array([0, 0, 1.0]), q @ view, verts @ q.T + p
+        f0 = 0.04 if len(rows) % 2 else 1.0
+        rows += [[*n, r], [*v, f0], [*p, 0], *[[*x, 0] for x in quad]]
+        want.append([float(envbake.ltc_shade(ltc64, n, v, r, quad, f0=f0, position=p)),
+                     envbake.polygon_irradiance(n, quad, position=p)])
+    data = np.array(rows, np.float32)
+    count = len(want)
+    inp = gl.ctx.buffer(data.tobytes())
+    out = gl.ctx.buffer(reserve=count * 16)
+    inp.bind_to_storage_buffer(0)
+    out.bind_to_storage_buffer(1)
+    program["ltc1"], program["ltc2"], program["count"] = 0, 1, count
+    for unit, tex in enumerate(textures):
+        g.glActiveTexture(g.GL_TEXTURE0 + unit)
+        g.glBindTexture(g.GL_TEXTURE_2D, tex)
+    program.run((count + 15) // 16)
+    gl.ctx.finish()
+    got = np.frombuffer(out.read(), np.float32).reshape(count, 4)
+    want = np.array(want)
+    for tex in textures:
+        gl.delete(tex)
+    np.testing.assert_allclose(got[:, 3], want[:, 1], rtol=2e-3, atol=1e-6)      # Lambert, float32
+    np.testing.assert_allclose(got[:, 0], want[:, 0], rtol=0.01, atol=2e-4)      # LTC specular
+    assert count >= 60 and (want[:, 0] > 1e-3).sum() > 30

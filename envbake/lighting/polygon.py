@@ -63,7 +63,7 @@ def frame(normal, view=None):
         t1 = v - n * (v @ n)
     else:
         t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-    if np.linalg.norm(t1) < 1e-12:       # view along the normal: any tangent
+    if t1 @ t1 <= 1e-8:                  # view (within 1e-4) along the normal: any tangent
         t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
     t1 = t1 / np.linalg.norm(t1)
     return np.stack([t1, np.cross(n, t1), n])

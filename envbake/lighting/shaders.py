@@ -115,7 +115,7 @@ vec3 envbakeLtcSpecular(sampler2D ltc1, sampler2D ltc2, vec3 N, vec3 V, vec3 P, 
     vec4 t2 = texture(ltc2, uv);
     mat3 Minv = mat3(vec3(t1.x, 0.0, t1.y), vec3(0.0, 1.0, 0.0), vec3(t1.z, 0.0, t1.w));
     vec3 T1 = V - N * dot(V, N);
-    T1 = dot(T1, T1) > 1e-24 ? normalize(T1)
+    T1 = dot(T1, T1) > 1e-8 ? normalize(T1)
         : normalize(cross(N, abs(N.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
     vec3 T2 = cross(N, T1);
     vec3 p[4];
