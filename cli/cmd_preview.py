@@ -1,4 +1,4 @@
-"""envbake preview: spheres lit by a bake, as a PNG."""
+"""envbake preview: spheres lit by a bake, or a floor lit by an area light, as a PNG."""
 import os
 
 import click
@@ -7,28 +7,67 @@ from .options import environment_options, input_stem, load, output_path, say_wri
 
 
 @click.command("preview")
-@click.argument("source", type=click.Path())
+@click.argument("source", type=click.Path(), required=False)
 @click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
               help="Output PNG (8-bit sRGB). Default: <name>_preview.png in the current directory.")
 @click.option("--exposure", type=float, default=0.0, show_default=True, help="Exposure in EV.")
-@click.option("--width", type=click.IntRange(96, 8192), default=1024, show_default=True,
-              help="Image width in pixels.")
+@click.option("--width", type=click.IntRange(96, 8192), default=None,
+              help="Image width in pixels (default 1024; 768 for --area-light).")
+@click.option("--area-light", is_flag=True,
+              help="A floor lit by a rectangular light, LTC against brute force (SOURCE: LTC "
+                   "tables or a bake with them; none: fit them in memory).")
 @environment_options
-def command(source, output, exposure, width, environment):
+def command(source, output, exposure, width, area_light, environment):
     """Render spheres lit by a bake (a directory or its manifest.json), or by an environment
-    map baked in memory with the defaults.
+    map baked in memory with the defaults; or, for LTC tables (`envbake ltc`'s output) or
+    with --area-light, a floor lit by a rectangular light, the LTC on the left and the brute
+    force on the right.
 
     \b
       $ envbake preview sky.hdr --exposure -1
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
+      $ envbake ltc -o ltc.exr && envbake preview ltc.exr -o area.png
     """
+    from envbake.errors import UsageError
     from envbake.io.images import write_image
-    from envbake.pipeline.preview import bake_in_memory, load_bake, preview_image
-    name = os.path.dirname(source) if source.lower().endswith(".json") else source
-    target = output_path(output, [source], fixed=f"{input_stem(name)}_preview.png")
-    if os.path.isdir(source) or source.lower().endswith(".json"):
-        data = load_bake(source)
+    from envbake.pipeline.inputs import is_ltc_path, read_ltc_tables
+    if source is None and not area_light:
+        raise UsageError("preview needs a bake, an environment map or LTC tables (or --area-light)")
+    name = (os.path.dirname(source) if source and source.lower().endswith(".json") else
+            source or "area")
+    target = output_path(output, [source] if source else [],
+                         fixed=f"{input_stem(name)}_preview.png")
+    if area_light or is_ltc_path(source):
+        from envbake.pipeline.area_preview import area_preview_image
+        if source is None:
+            import envbake
+            tables, shown = envbake.ltc_tables(64), "envbake.ltc_tables()"
+        else:
+            tables, shown = read_ltc_tables(_ltc_of(source)), source
+        image = area_preview_image(tables, width or 768, exposure, shown)
     else:
-        data = bake_in_memory(load(source, environment))
-    write_image(target, preview_image(data, width, exposure), "uint8")
+        from envbake.pipeline.preview import bake_in_memory, load_bake, preview_image
+        if os.path.isdir(source) or source.lower().endswith(".json"):
+            data = load_bake(source)
+        else:
+            data = bake_in_memory(load(source, environment))
+        image = preview_image(data, width or 1024, exposure)
+    write_image(target, image, "uint8")
     say_written(output, target)
+
+
+def _ltc_of(source):
+    """The LTC tables a source names: the tables themselves, or those of a bake."""
+    manifest = os.path.join(source, "manifest.json") if os.path.isdir(source) else source
+    if manifest.lower().endswith(".json"):
+        import json
+        from envbake.errors import InputError
+        try:
+            with open(manifest, "rb") as f:
+                outputs = json.loads(f.read().decode("utf-8"))["outputs"]
+            first = [o for o in outputs if o["kind"] == "ltc"][0]["file"][0]
+        except (OSError, ValueError, KeyError, IndexError, TypeError):
+            raise InputError(f"{manifest}: no LTC tables in this bake; bake with --ltc or give "
+                             "the tables") from None
+        return os.path.join(os.path.dirname(manifest), first)
+    return source

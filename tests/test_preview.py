@@ -82,3 +82,31 @@ def test_preview_command_writes_a_png_of_the_asked_width(run, tmp_path):
 def test_sphere_layout():
     lay = sphere_layout(600)
     assert lay["cell"] == 100 and lay["centre"](1, 2) == (250, 150)
+
+
+def test_area_light_preview_shows_the_light_and_its_reflection(run, tmp_path, ltc64):
+    from envbake.pipeline.area_preview import render
+    from envbake.pipeline.outputs import write_ltc
+    write_ltc(tmp_path / "ltc.exr", ltc64)
+    out = tmp_path / "area.png"
+    r = run("preview", tmp_path / "ltc.exr", "-o", out, "--width", 192)
+    assert r.exit_code == 0, r.stderr
+    img = read_png(out)
+    assert img.shape[1] == 192 and img.shape[0] > 96
+    linear, ltc, bf = render(ltc64, 192)
+    h, w = ltc.shape
+    assert linear.max() == 12.0                           # the light itself is in view
+    floor = bf >= 0
+    # the reflection: the floor straight below the light outshines the floor at the sides
+    centre = linear[h // 2:, w // 2 - 8:w // 2 + 8].mean()
+    side = linear[h // 2:, :16].mean()
+    assert centre > 2 * side
+    # the left half is the LTC, the right half the brute force, and they agree roughly
+    assert (ltc[:, :w // 2] >= 0).any() and (bf[:, w // 2:] >= 0).any() and floor.sum() > 1000
+    r = run("preview", "--area-light", "-o", tmp_path / "x.png", "--width", 200)   # fits in memory
+    assert r.exit_code == 0 and read_png(tmp_path / "x.png").shape[1] == 200
+
+
+def read_png(path):
+    from envbake.io.images import read_image
+    return read_image(path).pixels

@@ -51,3 +51,12 @@ def d_charlie(NoH, alpha):
 def v_neubelt(NoV, NoL):
     """Neubelt & Pettineo 2013 cloth visibility: 1 / (4 (NoL + NoV - NoL NoV))."""
     return 1.0 / (4.0 * (NoL + NoV - NoL * NoV))
+
+
+@njit(**NJIT)
+def smith_lambda(NoX, alpha):
+    """Lambda of GGX: (-1 + sqrt(1 + alpha^2 tan^2 theta)) / 2."""
+    if NoX >= 1.0:
+        return 0.0
+    t2 = (1.0 - NoX * NoX) / (NoX * NoX)
+    return 0.5 * (-1.0 + math.sqrt(1.0 + alpha * alpha * t2))

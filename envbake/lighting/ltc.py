@@ -45,7 +45,7 @@ from numba import njit, prange
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import UsageError
 from ..sphere.sampling import sample_ggx_visible_normal, smith_g1_ggx
-from .brdf import d_ggx
+from .brdf import d_ggx, smith_lambda
 
 MIN_ALPHA = 1e-5            # alpha floor at roughness 0 (Heitz: 0.00001)
 MAX_THETA = 1.57            # the last row's view angle (Heitz's grazing limit)
@@ -58,15 +58,6 @@ DEFAULT_SIZE = 64
 
 
 # --------------------------------------------------------------------------- the BRDF
-
-@njit(**NJIT)
-def smith_lambda(NoX, alpha):
-    """Lambda of GGX: (-1 + sqrt(1 + alpha^2 tan^2 theta)) / 2."""
-    if NoX >= 1.0:
-        return 0.0
-    t2 = (1.0 - NoX * NoX) / (NoX * NoX)
-    return 0.5 * (-1.0 + math.sqrt(1.0 + alpha * alpha * t2))
-
 
 @njit(**NJIT)
 def ggx_cos(vx, vz, lx, ly, lz, alpha):

@@ -3,6 +3,7 @@
 Each takes an Environment (or a path, loaded with the defaults), checks its options, calls the
 kernels of lighting/ and returns arrays; nothing here writes a file.
 """
+import functools
 import os
 from dataclasses import dataclass
 
@@ -100,6 +101,12 @@ def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
 
 
 def ltc_tables(size=64):
-    """The two LTC tables for GGX, (size, size, 4) float32 each (lighting/ltc.py)."""
+    """The two LTC tables for GGX, (size, size, 4) float32 each (lighting/ltc.py); fitted
+    once per size in a process (the fit is deterministic), copies returned."""
+    return tuple(t.copy() for t in _fitted_ltc(size))
+
+
+@functools.lru_cache(maxsize=4)
+def _fitted_ltc(size):
     from ..lighting.ltc import ltc_tables as fit
     return fit(size)
