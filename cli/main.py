@@ -145,10 +145,10 @@ def cli(ctx, threads, quiet, verbose):
 
 
 def _register():
-    from . import (cmd_bake, cmd_convert, cmd_info, cmd_irradiance, cmd_ltc, cmd_lut,
+    from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_ltc, cmd_lut,
                    cmd_prefilter, cmd_preview, cmd_sh)
     for module in (cmd_info, cmd_convert, cmd_sh, cmd_irradiance, cmd_prefilter, cmd_lut, cmd_ltc,
-                   cmd_bake, cmd_preview):
+                   cmd_bake, cmd_preview, cmd_check):
         cli.add_command(module.command)
 
 

@@ -16,6 +16,8 @@ _LAZY = {
     "prefilter": ("api", "prefilter"),
     "brdf_lut": ("api", "brdf_lut"),
     "bake": ("api", "bake"),
+    "check": ("api", "check"),
+    "CheckResult": ("pipeline.check", "CheckResult"),
     "set_threads": ("api", "set_threads"),
     "frame_matrix": ("sphere.frames", "frame_matrix"),
     "ltc_tables": ("api", "ltc_tables"),

@@ -8,6 +8,7 @@
     lut = envbake.brdf_lut(size=128)               # (128, 128, 2) scale, bias
     t1, t2 = envbake.ltc_tables(size=64)           # LTC tables for polygonal lights
     envbake.bake("sky.exr", "out/")                # every file and manifest.json
+    result = envbake.check("out/", "sky.exr")      # CheckResult: errors per level, verdict
 
 The work is done in pipeline/ (reading, the jobs, writing, bake); this module only gathers the
 public names.
@@ -20,7 +21,8 @@ from .pipeline.jobs import (SHCoefficients, brdf_lut, irradiance, ltc_shade, ltc
 from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
-           "brdf_lut", "bake", "set_threads", "ltc_tables", "ltc_shade", "polygon_irradiance"]
+           "brdf_lut", "bake", "check", "set_threads", "ltc_tables", "ltc_shade",
+           "polygon_irradiance"]
 
 
 def bake(inputs, out_dir, **options):
@@ -29,3 +31,10 @@ def bake(inputs, out_dir, **options):
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
     return bake_all(list(inputs), out_dir, **options)
+
+
+def check(bake, source, **options):
+    """A bake folder or file against the definitions evaluated on `source`: a CheckResult
+    (pipeline/check.py) with the figures per level, the conventions found and the verdict."""
+    from .pipeline.check import check as check_bake
+    return check_bake(bake, source, **options)

@@ -27,14 +27,14 @@ def encode_many(docs):
     return "[\n" + ",\n".join(encode(d).rstrip() for d in docs) + "\n]\n"
 
 
-def read(path):
+def read(path, index=0):
     """(bands, radiance (bands^2, 3), irradiance (bands^2, 3), window, source) of an SH JSON
-    file (its first object when it holds an array); InputError for anything else."""
+    file (its object `index` when it holds an array); InputError for anything else."""
     try:
         with open(path, "rb") as f:
             doc = json.loads(f.read().decode("utf-8"))
         if isinstance(doc, list) and doc:
-            doc = doc[0]
+            doc = doc[index]
         radiance = np.asarray(doc["radiance"], np.float64)
         irradiance = np.asarray(doc["irradiance"], np.float64)
         bands = int(doc["bands"])

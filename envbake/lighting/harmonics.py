@@ -280,6 +280,13 @@ def _cosine_convolve(out_dirs, src_dirs, src_energy):
 
 def exact_irradiance(env, size, lattice="gl", source_size=64):
     """Irradiance cube (E/pi) on `lattice` by direct clamped-cosine convolution of the
+    environment (irradiance_at at every texel)."""
+    return irradiance_at(env, cube_directions(size, lattice).reshape(-1, 3),
+                         source_size).reshape(6, size, size, 3)
+
+
+def irradiance_at(env, dirs, source_size=64):
+    """E/pi at world directions `dirs` (K, 3) by direct clamped-cosine convolution of the
     environment, after exact (energy-keeping) 2x2 reductions to at most `source_size` per
     face (or 4x that in width); an OpenEXR cube is first area-resampled to the 'gl' lattice."""
     from ..sphere.geometry import latlong_directions, latlong_solid_angles
@@ -290,16 +297,15 @@ def exact_irradiance(env, size, lattice="gl", source_size=64):
             img = to_cube(Source("cube", img, "exr"), 1 << (img.shape[1].bit_length() - 1))
         while img.shape[1] > source_size and img.shape[1] % 2 == 0:
             img = downsample_cube(img)
-        dirs = cube_directions(img.shape[1]).reshape(-1, 3)
+        src_dirs = cube_directions(img.shape[1]).reshape(-1, 3)
         omega = np.broadcast_to(cube_solid_angles(img.shape[1]), img.shape[:3]).reshape(-1)
     else:
         while img.shape[1] > 4 * source_size and img.shape[1] % 2 == 0 and img.shape[0] % 2 == 0:
             img = downsample_latlong(img)
         h, w = img.shape[:2]
-        dirs = latlong_directions(w, h).reshape(-1, 3)
+        src_dirs = latlong_directions(w, h).reshape(-1, 3)
         omega = np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1)
-    dirs = dirs @ _frame_of(env).T
+    src_dirs = src_dirs @ _frame_of(env).T
     energy = img.reshape(-1, 3).astype(np.float64) * omega[:, None]
-    out = _cosine_convolve(cube_directions(size, lattice).reshape(-1, 3), np.ascontiguousarray(dirs),
-                           energy)
-    return out.reshape(6, size, size, 3)
+    return _cosine_convolve(np.ascontiguousarray(dirs, np.float64), np.ascontiguousarray(src_dirs),
+                            energy)

@@ -129,3 +129,9 @@ def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
     if not 1 <= samples <= 1 << 20:
         raise UsageError(f"--samples {samples} is out of range 1..1048576")
     return _lut_kernel(size, half_disc_points(samples), samples, bool(multiscatter), bool(cloth))
+
+
+def multiscatter_layout(lut):
+    """A single-scatter LUT (R = scale, G = bias, ...) in the multiscatter layout
+    (R = bias, G = scale + bias; Fdez-Aguera 2019), its first two channels."""
+    return np.stack([lut[..., 1], lut[..., 0] + lut[..., 1]], -1)

@@ -42,6 +42,7 @@ from numba import njit, prange
 
 from .brdf import d_ggx
 from .colour import luminance_weights
+from .roughness import level_roughness
 from ..config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
 from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_solid_angles,
@@ -68,7 +69,7 @@ def default_levels(size):
 
 
 def roughness_of_levels(levels):
-    return [i / (levels - 1) if levels > 1 else 0.0 for i in range(levels)]
+    return [level_roughness("envbake", i, levels) for i in range(levels)]
 
 
 def normalisation(alpha, steps=200000):
@@ -262,11 +263,19 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
     return out
 
 
-@njit(**NJIT_PARALLEL)
-def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
-    """P(r) summed over the texels of a coarse source mip: sum L_j omega_j w / sum omega_j w,
+@njit(**NJIT)
+def _direct_value(rx, ry, rz, src_dirs, src_energy, p_dirs, p_energy, alpha):
+    """P(r) summed over source points, sum L_j omega_j w / sum omega_j w with
     w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (energies
     already divided by C(alpha))."""
+    a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
+    h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
+    return a0 / wsum + h0, a1 / wsum + h1, a2 / wsum + h2
+
+
+@njit(**NJIT_PARALLEL)
+def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
+    """_direct_value at every texel of faces face0..face1-1 of an n x n cube."""
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     for fj in prange(nf * n):
@@ -274,11 +283,18 @@ def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, p_dirs, p_ener
         j = fj % n
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
-            a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
-            h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
-            out[fj // n, j, i, 0] = a0 / wsum + h0
-            out[fj // n, j, i, 1] = a1 / wsum + h1
-            out[fj // n, j, i, 2] = a2 / wsum + h2
+            out[fj // n, j, i, 0], out[fj // n, j, i, 1], out[fj // n, j, i, 2] = _direct_value(
+                rx, ry, rz, src_dirs, src_energy, p_dirs, p_energy, alpha)
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _direct_at(dirs, src_dirs, src_energy, p_dirs, p_energy, alpha):
+    """_direct_value at each of `dirs` (K, 3)."""
+    out = np.empty((dirs.shape[0], 3))
+    for k in prange(dirs.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = _direct_value(dirs[k, 0], dirs[k, 1], dirs[k, 2],
+                                                        src_dirs, src_energy, p_dirs, p_energy, alpha)
     return out
 
 
@@ -348,6 +364,23 @@ class Split:
         return (to_cube(Source("cube", big_cube), size, lattice)
                 + splat_points(self.hot_dirs, self.hot_energy, size, lattice))
 
+    def mip_points(self, m):
+        """The residual's m x m mip as points: directions (6 m^2, 3) and (L omega, omega)."""
+        mip = self.pyramid[int(math.log2(self.pyramid[0].shape[1] // m))]
+        omega = np.broadcast_to(cube_solid_angles(m), (6, m, m)).reshape(-1, 1)
+        return (cube_directions(m).reshape(-1, 3),
+                np.concatenate([mip.reshape(-1, 3) * omega, omega], axis=1))
+
+    def definition(self, dirs, alpha):
+        """P(r) at world directions `dirs` (K, 3) by brute force: the residual's mip whose
+        texels are at most 1/6 of the lobe across (or the finest there is), plus the hot points;
+        what `envbake check` compares bakes with."""
+        m = min(direct_source_size(alpha), self.pyramid[0].shape[1])
+        src_dirs, src = self.mip_points(m)
+        p_dirs, p_energy = self.points(alpha)
+        return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, src, p_dirs, p_energy,
+                          alpha)
+
     def points(self, alpha):
         """Hot points merged into clusters much smaller than the lobe, energies divided by
         C(alpha), with a zero fourth column (lobe_sum's layout)."""
@@ -393,10 +426,7 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
     code = lattice_code(lattice)
     direct, m = level_method(n, alpha, source_size)
     if direct:
-        mip = split.pyramid[int(math.log2(source_size // m))]
-        src_dirs = cube_directions(m).reshape(-1, 3)
-        omega = np.broadcast_to(cube_solid_angles(m), (6, m, m)).reshape(-1, 1)
-        src = np.concatenate([mip.reshape(-1, 3) * omega, omega], axis=1)
+        src_dirs, src = split.mip_points(m)
     else:
         s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size, float(len(split.pyramid) - 1))
     faces = []
@@ -412,10 +442,11 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
 
 
 def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, source_size=None,
-                          clamp=None, progress=None, lattice="gl"):
+                          clamp=None, progress=None, lattice="gl", roughness=None):
     """The specular mip chain of `env` in the world frame: a list of (6, n, n, 3) float32 on
-    `lattice`, level i holding perceptual roughness i/(L-1). progress(level, done_faces,
-    total_faces) is called between chunks of work."""
+    `lattice`, level i holding perceptual roughness i/(L-1) (or roughness[i], to make another
+    baker's convention). progress(level, done_faces, total_faces) is called between chunks
+    of work."""
     levels, samples, source_size = check_prefilter_options(env, size, levels, samples, source_size)
     lattice_code(lattice)
     split, residual_cube = split_environment(env, size, source_size, clamp)
@@ -426,7 +457,8 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
     if levels == 1:
         return chain
     pyr = pad_pyramid(split.pyramid)
-    for level, roughness in enumerate(roughness_of_levels(levels)[1:], start=1):
-        chain.append(accurate_level(split, max(1, size >> level), lattice, roughness * roughness,
+    roughness = roughness_of_levels(levels) if roughness is None else roughness
+    for level, r in enumerate(roughness[1:levels], start=1):
+        chain.append(accurate_level(split, max(1, size >> level), lattice, r * r,
                                     samples, source_size, pyr, progress, level))
     return chain

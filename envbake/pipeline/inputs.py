@@ -127,24 +127,28 @@ def load_environment(path, sanitize=False, input_space=None, working_space=None,
                        frame=frame)
 
 
-def read_cube_levels(path):
-    """(levels [(6, n, n, 3), ...], lattice) of a cube-map file with its MIP chain: a DDS or
-    KTX2 cube map (its first cube), or an OpenEXR cube env map up to its `envbake:levels` (the
-    roughness levels; the whole chain without the attribute)."""
+def read_cube_levels(path, cube=0):
+    """(levels [(6, n, n, 3), ...], lattice) of a cube-map file with its MIP chain: cube `cube`
+    of a DDS or KTX2 cube map (array), or part `cube` of an OpenEXR cube env map up to its
+    `envbake:levels` (the roughness levels; the whole chain without the attribute)."""
     path = os.fspath(path)
     if extension(path) in GPU_CONTAINERS:
         d = GPU_CONTAINERS[extension(path)](path)
         if not d.cube:
             raise InputError(f"{path}: not a cube map (a 2D texture)")
-        return [np.ascontiguousarray(as_rgb(lv[:6])) for lv in d.levels], "gl"
+        if not 0 <= cube < d.levels[0].shape[0] // 6:
+            raise InputError(f"{path}: holds {d.levels[0].shape[0] // 6} cube(s), not cube {cube}")
+        return [np.ascontiguousarray(as_rgb(lv[6 * cube:6 * cube + 6])) for lv in d.levels], "gl"
     img = images.read_image(path, all_levels=True)
     if img.envmap != "cube":
-        raise InputError(f"{path}: not a cube map; envbake reads cube mip chains from DDS and "
-                         "OpenEXR cube env maps (envmap = cube)")
+        raise InputError(f"{path}: not a cube map; envbake reads cube mip chains from DDS, KTX2 "
+                         "and OpenEXR cube env maps (envmap = cube)")
+    if not 0 <= cube < len(img.mips):
+        raise InputError(f"{path}: holds {len(img.mips)} part(s), not cube {cube}")
     count = img.attributes.get("envbake:levels")
-    count = count if isinstance(count, int) and count >= 1 else len(img.mips[0])
+    count = count if isinstance(count, int) and count >= 1 else len(img.mips[cube])
     levels = []
-    for lv in img.mips[0][:count]:
+    for lv in img.mips[cube][:count]:
         n = lv.shape[1]
         if lv.shape[0] != 6 * n:
             break                        # the non-cube tail of OpenEXR's chain (1x3, 1x1)

@@ -62,3 +62,29 @@ def describe(rotate=0.0, up="y", mirror=None):
             "matrix": frame_matrix(rotate, up, mirror).round(12).tolist(),
             "meaning": "world direction = matrix @ file direction (envbake world: right-handed, "
                        "+Y up unless up = z)"}
+
+
+def _combinations():
+    combos = [(rotate, up, mirror) for up in UP for mirror in MIRROR for rotate in (0, 90, 180, 270)]
+    return sorted(combos, key=lambda c: (c[0] != 0) + (c[1] != "y") + (c[2] is not None))
+
+
+def options_for(matrix):
+    """(rotate, up, mirror), in multiples of 90 degrees and with the fewest options, whose
+    frame is `matrix`; None when no combination of the three options gives it."""
+    for rotate, up, mirror in _combinations():
+        if np.allclose(frame_matrix(rotate, up, mirror), matrix, atol=1e-9):
+            return rotate, up, mirror
+    return None
+
+
+def command_line(rotate=0.0, up="y", mirror=None):
+    """The options as typed: '--rotate 90 --mirror x', or '' for the identity."""
+    words = []
+    if float(rotate) % 360.0:
+        words.append(f"--rotate {float(rotate):g}")
+    if up != "y":
+        words.append(f"--up {up}")
+    if mirror is not None:
+        words.append(f"--mirror {mirror}")
+    return " ".join(words)

@@ -255,6 +255,17 @@ def cube_directions(n, lattice="gl"):
     return out
 
 
+def texel_directions(index, n, lattice="gl"):
+    """Unit directions (K, 3) of the texels at flat indices `index` of an n x n cube
+    ((face * n + row) * n + col), without building the whole cube."""
+    face, rest = np.divmod(np.asarray(index, np.int64), n * n)
+    row, col = np.divmod(rest, n)
+    c = texel_coords(n, lattice)
+    b = (FACE_BASIS if lattice == "gl" else EXR_BASIS)[face]
+    d = b[:, 0] + c[col][:, None] * b[:, 1] + c[row][:, None] * b[:, 2]
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
 def texel_cells(n, lattice="gl"):
     """(lo, hi): the interval of face coordinates each of n texels stands for."""
     if lattice == "gl":

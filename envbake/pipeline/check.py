@@ -1,0 +1,332 @@
+"""`check`: a bake (envbake's or any other baker's) against the definitions of SPEC.md,
+evaluated by brute force at a deterministic sample of texels.
+
+Per texel the error is relative, on luminance (measure.py); each level reports the mean and
+the 99th percentile, and passes when the mean is within the tolerance. The LUT, whose
+values are fractions of F0 in [0, 1], reports the absolute error instead.
+
+References, all in the world frame of the source with the frame options given:
+- specular level 0: the source area-resampled onto the file's lattice, hot texels splatted
+  with their exact energy; level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over
+  the source, its residual on a mip with texels 1/6 of the lobe across and its hot texels as
+  points (lighting/specular.py, Split.definition);
+- irradiance: E/pi by direct clamped-cosine convolution of the source (harmonics.irradiance_at);
+- SH: the projection of the source; both rows compared through the irradiance they evaluate
+  to at 6 x 16 x 16 directions, `radiance` as (A_l/pi) L_lm and `irradiance` as stored against
+  (A_l/pi) w_l L_lm with the file's window;
+- the LUT: the split-sum integrals with 8192 samples per texel, in the file's layout (single
+  or multiscatter, from the manifest).
+When a check fails, or with detect=True, detection.py explains the difference as conventions.
+"""
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from ..errors import InputError, UsageError
+from ..io import images, sh_json
+from ..lighting.colour import luminance_weights
+from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
+from ..lighting.lut import brdf_lut, multiscatter_layout
+from ..lighting.specular import split_environment
+from ..lighting.roughness import level_roughness
+from ..sphere.geometry import cube_directions, texel_directions
+from . import detection
+from .measure import relative_errors, sample_texels, summarise
+from .baking import file_sha256
+from .inputs import GPU_CONTAINERS, extension, load_environment, read_cube_levels, read_raw
+
+KINDS = ("specular", "irradiance", "sh", "lut")
+MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut"}
+DEFAULT_SAMPLES = 512
+DEFAULT_TOLERANCE = 3.0          # percent
+LUT_REFERENCE_SAMPLES = 8192
+MAX_CHECK_SOURCE = 256           # finest residual mip the brute force sums (texels ~0.5 degree)
+
+
+@dataclass
+class LevelFigure:
+    """One row of the table: a level of a cube map, the irradiance map, a set of SH rows or
+    the LUT, and its error against the definition in percent."""
+    file: str
+    kind: str
+    level: Optional[int]
+    face_size: Optional[int]
+    label: str                   # roughness, 'E/pi', 'radiance', 'irradiance', 'scale, bias'
+    mean: float
+    p99: float
+    texels: int
+    measure: str = "relative luminance"
+    passed: bool = True
+
+
+@dataclass
+class CheckResult:
+    bake: str
+    source: str
+    tolerance: float
+    samples: int
+    figures: list = field(default_factory=list)       # [LevelFigure]
+    findings: list = field(default_factory=list)      # [detection.Finding]
+    passed: bool = True
+
+    def to_dict(self):
+        return asdict(self)
+
+
+@dataclass
+class BakeFile:
+    path: str
+    name: str            # as shown in the table
+    kind: str
+    cube: int = 0        # which cube of an array (or object of an SH array)
+    multiscatter: bool = False
+    sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH
+
+
+# --------------------------------------------------------------------------- what the bake holds
+
+def _manifest_files(folder, source):
+    path = os.path.join(folder, "manifest.json")
+    try:
+        with open(path, "rb") as f:
+            manifest = json.loads(f.read().decode("utf-8"))
+        outputs = manifest["outputs"]
+        sources = manifest.get("sources", [])
+    except FileNotFoundError:
+        raise InputError(f"{folder}: a folder without manifest.json; give a bake folder or one "
+                         "file of the bake (DDS, KTX2, EXR, SH JSON, LUT image)") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{path}: not an envbake manifest ({type(exc).__name__}); give one "
+                         "file of the bake instead") from None
+    cube = _cube_of_source(sources, source)
+    records = [out for out in outputs if isinstance(out, dict) and isinstance(out.get("file"), str)
+               and out.get("kind") in MANIFEST_KINDS]
+    files = []
+    for out in records:
+        kind = MANIFEST_KINDS[out["kind"]]
+        files.append(BakeFile(os.path.join(folder, out["file"]), out["file"], kind, cube,
+                              bool(out.get("multiscatter", False)),
+                              _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None))
+    if not files:
+        raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
+    return files
+
+
+def _sh_of_irradiance(record, records, cube, path):
+    """(bands, window) when the manifest says the irradiance map evaluates SH rows."""
+    if record.get("method") != "sh":
+        return None
+    sh = [out for out in records if out["kind"] == "sh"]
+    try:
+        window = sh[0]["window"]
+        window = window[cube] if isinstance(window, list) else window
+        return int(sh[0]["bands"]), dict(window)
+    except (IndexError, KeyError, TypeError, ValueError):
+        raise InputError(f"{path}: the irradiance map is made from SH but the SH record's bands "
+                         "or window is missing") from None
+
+
+def _cube_of_source(sources, source):
+    """The index of `source` among a manifest's sources (by content), 0 when not listed."""
+    if len(sources) <= 1 or "{face}" in source:
+        return 0
+    digest = file_sha256(source)
+    for index, record in enumerate(sources):
+        if isinstance(record, dict) and record.get("sha256") == digest:
+            return index
+    return 0
+
+
+def _guess_kind(path):
+    ext = extension(path)
+    if ext == ".json":
+        return "sh"
+    if "{face}" in path:
+        return "specular" if "{level}" in path else "irradiance"
+    if ext in GPU_CONTAINERS:
+        d = GPU_CONTAINERS[ext](path)
+        if not d.cube:
+            return "lut"
+        return "specular" if len(d.levels) > 1 else "irradiance"
+    img = images.read_image(path, all_levels=True)
+    if img.envmap == "cube":
+        return "specular" if len(img.mips[0]) > 1 and img.attributes.get("envbake:levels", 2) != 1 \
+            else "irradiance"
+    return "lut"
+
+
+def bake_files(bake, source, kind=None):
+    """The files of a bake to check: every file of a bake folder's manifest, or one file."""
+    if kind is not None and kind not in KINDS:
+        raise UsageError(f"--kind {kind!r}: use one of {', '.join(KINDS)}")
+    bake = os.fspath(bake)
+    if os.path.isdir(bake):
+        files = [f for f in _manifest_files(bake, source) if kind in (None, f.kind)]
+        if not files:
+            raise InputError(f"{bake}: the manifest lists no {kind} file")
+        return files
+    if "{face}" not in bake and not os.path.exists(bake):
+        raise InputError(f"{bake}: no such file or folder")
+    return [BakeFile(bake, os.path.basename(bake) or bake, kind or _guess_kind(bake))]
+
+
+def read_face_levels(pattern):
+    """The levels of six face files per level: '{face}' (px nx py ny pz nz) and '{level}'
+    (0, 1, ...) replaced, as cmgen's m{level}_{face}.exr; ([(6, n, n, 3)], 'gl')."""
+    if "{level}" not in pattern:
+        return [read_raw(pattern)[1]], "gl"
+    levels = []
+    while os.path.exists(pattern.replace("{level}", str(len(levels))).replace("{face}", "px")):
+        levels.append(read_raw(pattern.replace("{level}", str(len(levels))))[1])
+    if not levels:
+        raise InputError(f"{pattern}: no file {pattern.replace('{level}', '0').replace('{face}', 'px')}")
+    return levels, "gl"
+
+
+def read_cube_file(f):
+    if "{face}" in f.path:
+        return read_face_levels(f.path)
+    return read_cube_levels(f.path, f.cube)
+
+
+def read_lut(path):
+    """(N, N, C >= 2) float32 of a LUT file (DDS, KTX2 or an image)."""
+    ext = extension(path)
+    table = GPU_CONTAINERS[ext](path).levels[0][0] if ext in GPU_CONTAINERS else \
+        images.read_image(path).pixels
+    if table.ndim != 3 or table.shape[0] != table.shape[1] or table.shape[2] < 2:
+        raise InputError(f"{path}: a BRDF LUT is N x N with at least two channels, not "
+                         f"{'x'.join(map(str, table.shape))}")
+    return np.ascontiguousarray(table, np.float32)
+
+
+# --------------------------------------------------------------------------- the figures
+
+class Reference:
+    """The source, prepared once for every file of a bake: the hot/residual split for the
+    specular definition (built on first use, again for a larger level 0), the irradiance
+    convolution, the SH projection."""
+
+    def __init__(self, env):
+        self.env = env
+        self.weights = luminance_weights(env.colour_space)
+        self._split = None                # (Split, residual cube, its face size)
+
+    def _ensure(self, size):
+        if self._split is None or self._split[2] < size:
+            split, residual_cube = split_environment(self.env, size, MAX_CHECK_SOURCE)
+            self._split = (split, residual_cube, residual_cube.shape[1])
+        return self._split
+
+    def level0_cube(self, n, lattice):
+        """Specular level 0 of face n on `lattice` (6, n, n, 3)."""
+        split, residual_cube, _ = self._ensure(n)
+        return split.level0(residual_cube, n, lattice)
+
+    def specular(self, dirs, alpha):
+        return self._ensure(1)[0].definition(dirs, alpha)
+
+    def irradiance(self, dirs, sh=None):
+        """E/pi at `dirs`: exact, or with sh = (bands, window) band-limited as an SH bake
+        defines it, (A_l/pi) w_l L_lm of the source's projection."""
+        if sh is None:
+            return irradiance_at(self.env, dirs).astype(np.float64)
+        bands, window = sh
+        return sh_basis(bands, dirs) @ irradiance_coefficients(project(self.env, bands), window)
+
+
+def specular_figures(f, levels, lattice, ref, samples):
+    rows = []
+    for level, faces in enumerate(levels):
+        n = faces.shape[1]
+        index = sample_texels(n, samples, level)
+        dirs = texel_directions(index, n, lattice)
+        values = faces.reshape(-1, 3)[index].astype(np.float64)
+        r = level_roughness("envbake", level, len(levels))
+        expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64) if level == 0
+                    else ref.specular(dirs, r * r))
+        rows.append(LevelFigure(f.name, "specular", level, n, f"{r:.3g}",
+                                *summarise(relative_errors(values, expected, ref.weights)), len(index)))
+    return rows
+
+
+def irradiance_figures(f, levels, lattice, ref, samples):
+    faces = levels[0]
+    n = faces.shape[1]
+    index = sample_texels(n, samples, 0)
+    values = faces.reshape(-1, 3)[index].astype(np.float64)
+    expected = ref.irradiance(texel_directions(index, n, lattice), f.sh)
+    label = "E/pi" if f.sh is None else f"E/pi, {f.sh[0]}-band SH"
+    return [LevelFigure(f.name, "irradiance", None, n, label,
+                        *summarise(relative_errors(values, expected, ref.weights)), len(index))]
+
+
+SH_CHECK_SIZE = 16
+
+
+def sh_figures(f, ref):
+    """Rows for an SH JSON file, and how to detect its conventions."""
+    bands, radiance, irradiance, window, _ = sh_json.read(f.path, f.cube)
+    expected = project(ref.env, bands)
+    basis = sh_basis(bands, cube_directions(SH_CHECK_SIZE).reshape(-1, 3))
+    lobe = (cosine_lobe(bands) / math.pi)[band_of(bands)][:, None]
+    rows = []
+    for label, file_rows, ref_rows in (
+            ("radiance", lobe * radiance, lobe * expected),
+            ("irradiance", irradiance, irradiance_coefficients(expected, window))):
+        errors = relative_errors(basis @ file_rows, basis @ ref_rows, ref.weights)
+        rows.append(LevelFigure(f.name, "sh", None, bands, label, *summarise(errors), basis.shape[0]))
+    return rows, lambda: detection.sh_conventions(f.name, radiance, irradiance, expected, window,
+                                                  basis, lobe, ref.weights)
+
+
+def lut_figures(f, table, single):
+    reference = multiscatter_layout(single) if f.multiscatter else single
+    errors = np.abs(table[..., :2].astype(np.float64) - reference).reshape(-1)
+    return [LevelFigure(f.name, "lut", None, table.shape[0],
+                        "bias, scale+bias" if f.multiscatter else "scale, bias",
+                        *summarise(errors), table.shape[0] * table.shape[1], "absolute")]
+
+
+# --------------------------------------------------------------------------- the check
+
+def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TOLERANCE,
+          detect=False, **load_options):
+    """Check a bake folder or file against the definitions evaluated on `source` (any input
+    envbake reads; load_options as load_environment's: rotate, up, mirror, sanitize,
+    input_space, working_space). Returns a CheckResult; conventions are detected for every
+    file that fails, or for all with detect=True."""
+    if not 1 <= samples <= 1 << 20:
+        raise UsageError(f"--samples {samples} is out of range 1..1048576")
+    if not tolerance > 0:
+        raise UsageError(f"--tolerance {tolerance} must be a positive percentage")
+    source = os.fspath(source)
+    files = bake_files(bake, source, kind)
+    result = CheckResult(os.fspath(bake), source, float(tolerance), int(samples))
+    ref = None
+    for f in files:
+        if f.kind == "lut":
+            table = read_lut(f.path)
+            single = brdf_lut(size=table.shape[0], samples=LUT_REFERENCE_SAMPLES).astype(np.float64)
+            rows = lut_figures(f, table, single)
+            conventions = lambda: detection.lut_conventions(f.name, table, single)
+        else:
+            ref = ref or Reference(load_environment(source, **load_options))
+            if f.kind == "sh":
+                rows, conventions = sh_figures(f, ref)
+            else:
+                levels, lattice = read_cube_file(f)
+                figures = specular_figures if f.kind == "specular" else irradiance_figures
+                rows = figures(f, levels, lattice, ref, samples)
+                conventions = lambda: detection.cube_conventions(f, levels, lattice, ref, samples)
+        for row in rows:
+            row.passed = bool(row.mean <= tolerance)
+        result.figures.extend(rows)
+        if detect or not all(row.passed for row in rows):
+            result.findings.extend(conventions())
+    result.passed = all(row.passed for row in result.figures)
+    return result
