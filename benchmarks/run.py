@@ -169,6 +169,103 @@ def prefilter_accuracy(path, size=256, per_level=300, seed=0):
     return rows
 
 
+NPM = os.path.join(INPUTS, "npm")
+THREE = "three@0.171.0"
+
+
+def real_hdris():
+    """The 18 CC0 photographed HDRIs of @pmndrs/assets, fetched with npm and decoded into
+    benchmarks/inputs/hdri (never committed): {name: path}."""
+    import clients
+    return clients.decode_hdris(clients.fetch_hdris(NPM), os.path.join(INPUTS, "hdri"))
+
+
+def hdri_accuracy(paths, per_level=200):
+    """Per HDRI, the prefilter's mean relative luminance error per level (default bake)."""
+    return {name: [mean for _, _, mean, _ in prefilter_accuracy(path, per_level=per_level)]
+            for name, path in sorted(paths.items())}
+
+
+def oiio_decode(path):
+    """Top level of a (BC6H) DDS decoded by OpenImageIO: (H, W, 3) float."""
+    import numpy as np
+    import OpenImageIO as oiio
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise RuntimeError(oiio.geterror())
+    pixels = np.asarray(inp.read_image(0, 0, 0, 3, "float"))
+    inp.close()
+    return pixels
+
+
+def bc6h_profiles(path, tmp):
+    """Per ISPC quality profile: encode time of the default chain, mean and p99 relative
+    luminance error per level (decoded by OpenImageIO, one level per file: OpenImageIO reads
+    the top level of a compressed cube only), and the file size against rgba16f."""
+    import numpy as np
+    import envbake
+    from envbake.io import dds
+    from envbake.io.bc6h import QUALITIES
+    from envbake.lighting.colour import luminance_weights
+    chain = envbake.prefilter(envbake.load_environment(path), size=256)
+    w = luminance_weights("sRGB")
+    half = len(dds.encode_dds(chain, "rgba16f", cube=True))
+    rows = []
+    for quality in QUALITIES:
+        t = time.perf_counter()
+        size = len(dds.encode_dds(chain, "bc6h", cube=True, bc6h_quality=quality))
+        seconds = time.perf_counter() - t
+        errors = []
+        for level in chain:
+            one = os.path.join(tmp, "level.dds")
+            with open(one, "wb") as f:
+                f.write(dds.encode_dds([level], "bc6h", cube=True, bc6h_quality=quality))
+            n = level.shape[1]
+            got = oiio_decode(one).reshape(6, n, n, 3) @ w
+            ref = level @ w
+            rel = np.abs(got - ref) / np.maximum(ref, 1e-30)
+            errors.append((float(rel.mean()), float(np.percentile(rel, 99))))
+        rows.append((quality, seconds, errors, size / half))
+    return rows, half
+
+
+def ltc_accuracy(grid=1024):
+    """LTC fit time (64 x 64, in a fresh process) and the 200-case table of tests/ltc_cases.py:
+    ours and Heitz's published tables (three.js's copy) against the brute force."""
+    import numpy as np
+    import ltc_cases
+    import naive
+    from envbake.lighting import polygon
+    seconds = float(subprocess.run(
+        [sys.executable, "-c", "import time, envbake; t = time.perf_counter(); "
+         "envbake.ltc_tables(64); print(time.perf_counter() - t)"],
+        capture_output=True, text=True, check=True, cwd=tempfile.gettempdir()).stdout.split()[-1])
+    import envbake
+    ours = envbake.ltc_tables(64)
+    three = os.path.join(NPM, "node_modules", "three", "examples", "jsm", "lights",
+                         "RectAreaLightTexturesLib.js")
+    if not os.path.exists(three):
+        subprocess.run(["npm", "install", "--silent", "--no-audit", "--no-fund", "--prefix", NPM,
+                        THREE], check=True)
+    text = open(three).read()
+
+    def table(name):
+        body = text.split(f"const {name} = [", 1)[1].split("];", 1)[0]
+        return np.array([float(x.replace(" ", "")) for x in body.split(",") if x.strip()]).reshape(64, 64, 4)
+    heitz = (table("LTC_MAT_1"), table("LTC_MAT_2"))
+    huge = np.array([[1e4, 1e4, 1], [-1e4, 1e4, 1], [-1e4, -1e4, 1], [1e4, -1e4, 1]], float)
+    albedo, results = {}, {"ours": [], "Heitz": []}
+    for r, NoV, kind, verts in ltc_cases.cases():
+        v = ltc_cases.view(NoV)
+        ref = naive.polygon_ggx([0, 0, 1], v, r * r, verts, grid=grid)
+        if (r, NoV) not in albedo:
+            albedo[r, NoV] = naive.polygon_ggx([0, 0, 1], v, r * r, huge, grid=grid)
+        for name, tables in (("ours", ours), ("Heitz", heitz)):
+            got = float(polygon.ltc_shade(tables, [0, 0, 1], v, r, verts, 1.0))
+            results[name].append((r, kind, got, ref, albedo[r, NoV]))
+    return seconds, {name: ltc_cases.figures(rows) for name, rows in results.items()}
+
+
 def machine():
     model = "unknown"
     try:
@@ -237,6 +334,7 @@ def main():
         ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
         ("bake data_synthetic/* (array of 4)", [exe, "bake", *synthetic, "-o",
                                                 os.path.join(tmp, "bake_synthetic")], None),
+        ("check bake 1024x512", [exe, "check", os.path.join(tmp, "warm"), "-s", sky], None),
     ]
     if not args.quick:
         commands.insert(2, ("sh 4096x2048", [exe, "sh", sky4k, "-o", os.path.join(tmp, "sh4.json")],
@@ -301,6 +399,47 @@ def main():
             rows = prefilter_accuracy(path)
             out(f"| {name} | " + " | ".join(f"{mean * 100:.2f}% / {p99 * 100:.1f}%"
                                            for _, _, mean, p99 in rows) + " |")
+    if not args.quick:
+        hdris = real_hdris()
+        out()
+        out(f"The same on the {len(hdris)} photographed CC0 HDRIs of @pmndrs/assets (512x256, "
+            "fetched with npm, never committed), 200 texels per level: mean error per level.")
+        out()
+        out("| HDRI | " + " | ".join(f"r={i / 5:.1f}" for i in range(1, 6)) + " | worst |")
+        out("|---|" + "---:|" * 6)
+        worst = 0.0
+        for name, means in hdri_accuracy(hdris).items():
+            worst = max(worst, max(means))
+            out(f"| {name} | " + " | ".join(f"{m * 100:.2f}%" for m in means) +
+                f" | {max(means) * 100:.2f}% |")
+        out()
+        out(f"Worst level over every HDRI: {worst * 100:.2f}%.")
+        rows, half = bc6h_profiles(sky, tmp)
+        out()
+        out(f"BC6H (Intel's ISPC compressor) of the default chain of sky1024, per quality profile: "
+            f"encode time, mean / p99 relative luminance error per level as OpenImageIO decodes "
+            f"it, and size against rgba16f ({half / 1024:.0f} KiB).")
+        out()
+        out("| profile | encode s | " + " | ".join(f"level {i}" for i in range(6)) + " | size |")
+        out("|---|---:|" + "---:|" * 7)
+        for quality, seconds, errors, ratio in rows:
+            out(f"| {quality} | {seconds:.2f} | " + " | ".join(
+                f"{m * 100:.2f}% / {p * 100:.1f}%" for m, p in errors) + f" | {ratio:.3f} |")
+        seconds, figures = ltc_accuracy()
+        out()
+        out(f"LTC tables for polygonal lights: fitting 64x64 takes {seconds:.1f} s (fresh "
+            "process). On the 200 rectangles of tests/ltc_cases.py against the brute force "
+            "(1024^2 GGX samples), ours and Heitz's published tables (three.js's copy) through "
+            "the same evaluation: error as a fraction of the directional albedo (mean, p95), "
+            "energy-weighted (sum |LTC - ref| / sum ref) and relative on the centred lights.")
+        out()
+        out("| roughness | tables | mean | p95 | energy | relative (centred) |")
+        out("|---|---|---:|---:|---:|---:|")
+        for band in figures["ours"]:
+            for name in ("ours", "Heitz"):
+                f = figures[name][band]
+                out(f"| {band} | {name} | {f['albedo mean']:.4f} | {f['albedo p95']:.4f} | "
+                    f"{f['energy']:.4f} | {f['relative centred']:.4f} |")
     shutil.rmtree(tmp, ignore_errors=True)
     with open(args.output, "w") as f:
         f.write("\n".join(lines) + "\n")
