@@ -74,6 +74,48 @@ def test_levels_against_brute_force_with_a_sun():
         assert rel.max() < 0.15, (r, rel.max())
 
 
+def _dark_room(width=256):
+    """A studio: a dark room (luminance ~0.01) lit by a few bright panels (up to 10^4x)."""
+    d = g.latlong_directions(width, width // 2)
+    img = np.full(d.shape, 0.01, np.float32) * (1.2 + 0.2 * d[..., 1:2])
+    for centre, size, radiance in (([0.3, 0.8, -0.5], 0.25, 60.0), ([-0.7, 0.4, 0.6], 0.15, 120.0),
+                                   ([0.9, 0.1, 0.4], 0.06, 3000.0)):
+        c = np.array(centre) / np.linalg.norm(centre)
+        img[d @ c > math.cos(size)] = radiance
+    return img
+
+
+def test_a_dark_room_with_bright_panels_against_brute_force():
+    """Mostly dark scenes (mean 100s of times the median) keep the sampled levels within 3%:
+    the hot threshold falls towards the mean there. Error as `envbake check` measures it."""
+    from envbake.pipeline.measure import relative_errors
+    img = _dark_room()
+    env = Environment("latlong", img)
+    chain = prefilter_environment(env, size=64, levels=4)
+    w = luminance_weights(env.colour_space)
+    for level, r in zip(chain[1:3], roughness_of_levels(4)[1:3]):
+        dirs = g.cube_directions(level.shape[1]).reshape(-1, 3)[::5]
+        ref = naive.prefilter_brute_force("latlong", img, dirs, r * r)
+        got = level.reshape(-1, 3)[::5].astype(np.float64)
+        assert relative_errors(got, ref, w).mean() < 0.03, (r, relative_errors(got, ref, w).mean())
+
+
+def test_the_hot_tree_matches_the_flat_sum():
+    """Far hot clusters summed by coarse cells stay within 1% of summing every cluster."""
+    from envbake.lighting.specular import Split, hot_sum
+    rng = np.random.default_rng(3)
+    dirs = rng.normal(size=(20000, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    split = Split(None, dirs, rng.uniform(0, 1, (20000, 3)) * 1e-3, np.array([0.2126, 0.7152, 0.0722]))
+    for alpha in (0.04, 0.36):
+        tree, flat = split.hot_tree(alpha), split.hot_tree(alpha, near=math.inf)
+        assert len(tree[0]) > 1 and len(flat[0]) == 1        # the tree has far cells to merge
+        for r in g.cube_directions(4).reshape(-1, 3):
+            a = np.array(hot_sum(*r, *tree, alpha))
+            b = np.array(hot_sum(*r, *flat, alpha))
+            assert np.abs(a - b).max() < 0.01 * b.mean(), (alpha, a, b)
+
+
 def test_small_bright_disc_matches_analytic_convolution():
     background, radiance, radius = 0.5, 5000.0, math.radians(2.0)
     direction = np.array([0.0, 0.0, -1.0])            # the centre of the -Z face

@@ -12,10 +12,15 @@ texel of direction r stores (SPEC.md)
 The weight D(h)(r.l)+ depends only on the angle between r and l, so P is a convolution of
 the sphere with a zonal kernel. We split the environment in two, L = L_res + L_hot:
 
-- L_hot: the few texels far brighter than the rest (a sun 30,000x the sky, lamps). Each is a
-  point of energy E_j = L_hot,j omega_j at its direction; per level they are merged into
-  clusters much smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ / C(alpha), is
-  exact up to the cluster size: no fireflies, no blotches, energy kept.
+- L_hot: the texels brighter than T = 8x the mean luminance (a sun 30,000x the sky, lamps,
+  windows; in mostly dark scenes T may drop to the mean, see split_hot). Each is a point of
+  energy E_j = L_hot,j omega_j at its direction; per level they are merged into clusters much
+  smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ / C(alpha), is exact up to the
+  cluster size: no fireflies, no blotches, energy kept. It is summed over a two-level tree
+  (Split.hot_tree): clusters within 4 lobe widths of r one by one, farther ones by coarse
+  cells at most 1/6 as wide as their distance, so thousands of hot texels stay cheap. The
+  lower T, the smaller the residual's contrast and the error of sampling it: on photographed
+  HDRIs with lamps and windows T = 64x the mean left 3-4% (19% in a studio) at r = 0.2.
 - L_res = L min(1, T/Y): the rest, with luminance at most T. Its part is estimated by
   importance sampling h ~ D(h)(n.h) with Hammersley points and *filtered* importance sampling
   (Krivanek & Colbert 2008): each sample reads the source pyramid at the level whose texel
@@ -51,13 +56,16 @@ from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_soli
 from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
 from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
-HOT_RATIO = 64.0        # texels brighter than this times the mean luminance are points
-MAX_HOT = 1 << 14       # at most this many hot texels (the threshold rises past it)
+HOT_RATIO = 8.0         # texels brighter than this times the mean luminance are points
+MIN_HOT_RATIO = 1.0     # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot)
+MEDIAN_RATIO = 256.0
+MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
 SPLAT_SUBPOINTS = 4     # each hot texel is 4 x 4 points
 DEFAULT_SAMPLES = 128   # per texel of a sampled level (256 halves the error, at 1.5x the time)
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
 MAX_SOURCE_SIZE = 512
+NEAR_LOBES = 4.0        # hot clusters within this many lobe widths of r count one by one
 DIRECT_BUDGET = 40e6    # texel pairs up to which a level sums a coarse mip instead of sampling
 
 
@@ -134,13 +142,20 @@ def _texel_points(env, index, sub=1):
 def split_hot(env, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_SUBPOINTS):
     """(residual pixels, hot world directions (M, 3), hot energies (M, 3)) of the texels of
     `env` (with `pixels` in place of its own): L = L_res + L_hot with L_res = L min(1, T/Y),
-    T = ratio x mean luminance (raised to keep at most max_hot texels). Each hot texel is
-    sub x sub points sharing its energy, so that splatting them into a cube of about the same
-    resolution covers texels evenly."""
+
+        T = max(MIN_HOT_RATIO mean, min(ratio mean, MEDIAN_RATIO median))
+
+    of the luminance (raised to keep at most max_hot texels). The median term bounds the
+    residual's contrast in scenes that are mostly dark around bright lights (a studio: mean
+    180 x the median), where filtered sampling of the residual would leak the lights into the
+    dark; elsewhere T is ratio x the mean. Each hot texel is sub x sub points sharing its
+    energy, so that splatting them into a cube of about the same resolution covers texels
+    evenly."""
     lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
     omega = env.solid_angles()
-    threshold = ratio * float((lum * omega).sum(dtype=np.float64) / (4 * math.pi))
+    mean = float((lum * omega).sum(dtype=np.float64) / (4 * math.pi))
     flat = lum.reshape(-1)
+    threshold = max(MIN_HOT_RATIO * mean, min(ratio * mean, MEDIAN_RATIO * float(np.median(flat))))
     if threshold <= 0:
         return pixels, np.zeros((0, 3)), np.zeros((0, 3))
     hot = np.flatnonzero(flat > threshold)
@@ -229,9 +244,35 @@ def lobe_sum(rx, ry, rz, dirs, values, alpha):
     return a0, a1, a2, a3
 
 
+@njit(**NJIT)
+def hot_sum(rx, ry, rz, c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs, f_energy, alpha):
+    """The hot points' part at r, sum_j E_j D(h_j)(r.w_j)+ (energies already divided by
+    C(alpha)), over a two-level tree (HotTree): a coarse cell whose direction lies within its
+    near angle of r adds its fine clusters one by one, a farther one its aggregate."""
+    h0 = 0.0
+    h1 = 0.0
+    h2 = 0.0
+    for k in range(c_dirs.shape[0]):
+        c = rx * c_dirs[k, 0] + ry * c_dirs[k, 1] + rz * c_dirs[k, 2]
+        if c > c_cos_near[k]:
+            for p in range(c_start[k], c_end[k]):
+                cp = rx * f_dirs[p, 0] + ry * f_dirs[p, 1] + rz * f_dirs[p, 2]
+                if cp > 0.0:
+                    w = d_ggx(math.sqrt(0.5 * (1.0 + cp)), alpha) * cp
+                    h0 += f_energy[p, 0] * w
+                    h1 += f_energy[p, 1] * w
+                    h2 += f_energy[p, 2] * w
+        elif c > 0.0:
+            w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+            h0 += c_energy[k, 0] * w
+            h1 += c_energy[k, 1] * w
+            h2 += c_energy[k, 2] * w
+    return h0, h1, h2
+
+
 @njit(**NJIT_PARALLEL)
 def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
-                     p_dirs, p_energy, alpha):
+                     c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs, f_energy, alpha):
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     nsamples = s_dirs.shape[0]
@@ -255,8 +296,8 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
                 a0 += cr * s_nol[k]
                 a1 += cg * s_nol[k]
                 a2 += cb * s_nol[k]
-            # hot points: energies E_j (already divided by C(alpha)) times D(h) (r.w)+
-            h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
+            h0, h1, h2 = hot_sum(rx, ry, rz, c_dirs, c_energy, c_cos_near, c_start, c_end,
+                                 f_dirs, f_energy, alpha)
             out[fj // n, j, i, 0] = a0 / wsum + h0
             out[fj // n, j, i, 1] = a1 / wsum + h1
             out[fj // n, j, i, 2] = a2 / wsum + h2
@@ -264,17 +305,19 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
 
 
 @njit(**NJIT)
-def _direct_value(rx, ry, rz, src_dirs, src_energy, p_dirs, p_energy, alpha):
+def _direct_value(rx, ry, rz, src_dirs, src_energy, c_dirs, c_energy, c_cos_near, c_start, c_end,
+                  f_dirs, f_energy, alpha):
     """P(r) summed over source points, sum L_j omega_j w / sum omega_j w with
-    w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (energies
-    already divided by C(alpha))."""
+    w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (hot_sum)."""
     a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
-    h0, h1, h2, _ = lobe_sum(rx, ry, rz, p_dirs, p_energy, alpha)
+    h0, h1, h2 = hot_sum(rx, ry, rz, c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs,
+                         f_energy, alpha)
     return a0 / wsum + h0, a1 / wsum + h1, a2 / wsum + h2
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, p_dirs, p_energy, alpha):
+def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, c_dirs, c_energy, c_cos_near,
+                  c_start, c_end, f_dirs, f_energy, alpha):
     """_direct_value at every texel of faces face0..face1-1 of an n x n cube."""
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
@@ -284,17 +327,20 @@ def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, p_dirs, p_ener
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
             out[fj // n, j, i, 0], out[fj // n, j, i, 1], out[fj // n, j, i, 2] = _direct_value(
-                rx, ry, rz, src_dirs, src_energy, p_dirs, p_energy, alpha)
+                rx, ry, rz, src_dirs, src_energy, c_dirs, c_energy, c_cos_near, c_start, c_end,
+                f_dirs, f_energy, alpha)
     return out
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_at(dirs, src_dirs, src_energy, p_dirs, p_energy, alpha):
+def _direct_at(dirs, src_dirs, src_energy, c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs,
+               f_energy, alpha):
     """_direct_value at each of `dirs` (K, 3)."""
     out = np.empty((dirs.shape[0], 3))
     for k in prange(dirs.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2] = _direct_value(dirs[k, 0], dirs[k, 1], dirs[k, 2],
-                                                        src_dirs, src_energy, p_dirs, p_energy, alpha)
+        out[k, 0], out[k, 1], out[k, 2] = _direct_value(
+            dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy, c_dirs, c_energy,
+            c_cos_near, c_start, c_end, f_dirs, f_energy, alpha)
     return out
 
 
@@ -377,15 +423,50 @@ class Split:
         what `envbake check` compares bakes with."""
         m = min(direct_source_size(alpha), self.pyramid[0].shape[1])
         src_dirs, src = self.mip_points(m)
-        p_dirs, p_energy = self.points(alpha)
-        return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, src, p_dirs, p_energy,
-                          alpha)
+        return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, src,
+                          *self.hot_tree(alpha, near=math.inf), alpha)
 
     def points(self, alpha):
-        """Hot points merged into clusters much smaller than the lobe, energies divided by
-        C(alpha), with a zero fourth column (lobe_sum's layout)."""
+        """Hot points merged into clusters much smaller than the lobe (alpha/8 across),
+        energies divided by C(alpha)."""
         dirs, energy = cluster_points(self.hot_dirs, self.hot_energy, self.weights, alpha / 8.0)
-        return dirs, np.concatenate([energy / normalisation(alpha), np.zeros((len(energy), 1))], 1)
+        return dirs, energy / normalisation(alpha)
+
+    def hot_tree(self, alpha, near=NEAR_LOBES):
+        """The clusters of points() grouped into coarse cells of about near/6 lobe widths:
+        (coarse directions, coarse energies, cosine of each cell's near angle, start, end of
+        its clusters, cluster directions, cluster energies), the arguments of hot_sum. Within
+        `near` lobe widths (plus the cell's own radius) of r a cell's clusters count one by
+        one; beyond, where a cell is at most 1/6 as wide as its distance from r, its
+        luminance-weighted centre carries its energy (the error of that is second order in
+        the ratio, under 5% of the far cells' small part)."""
+        f_dirs, f_energy = self.points(alpha)
+        if not math.isfinite(near) or len(f_dirs) == 0:
+            one = np.ones(min(1, len(f_dirs)))
+            return (np.zeros((len(one), 3)), np.zeros((len(one), 3)), -2.0 * one,
+                    np.zeros(len(one), np.int64), np.full(len(one), len(f_dirs), np.int64),
+                    f_dirs, f_energy)
+        radius = near * lobe_width(alpha)
+        grid = int(min(4096, 2 ** math.ceil(math.log2(max(1.0, 12.0 / radius)))))
+        face, sc, tc = directions_to_face(f_dirs)
+        col = np.clip(((sc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
+        row = np.clip(((tc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
+        keys, inverse = np.unique((face * grid + row) * grid + col, return_inverse=True)
+        order = np.argsort(inverse, kind="stable")
+        f_dirs, f_energy, inverse = f_dirs[order], f_energy[order], inverse[order]
+        counts = np.bincount(inverse, minlength=keys.size)
+        end = np.cumsum(counts)
+        c_energy = np.zeros((keys.size, 3))
+        np.add.at(c_energy, inverse, f_energy)
+        lum = np.maximum(f_energy @ self.weights, 1e-300)
+        c_dirs = np.zeros((keys.size, 3))
+        np.add.at(c_dirs, inverse, f_dirs * lum[:, None])
+        c_dirs /= np.linalg.norm(c_dirs, axis=1, keepdims=True)
+        spread = np.zeros(keys.size)
+        np.maximum.at(spread, inverse, np.arccos(np.clip(np.sum(f_dirs * c_dirs[inverse], 1), -1, 1)))
+        cos_near = np.cos(np.minimum(math.pi, radius + spread))
+        return (c_dirs, c_energy, np.where(radius + spread >= math.pi, -2.0, cos_near),
+                end - counts, end, np.ascontiguousarray(f_dirs), np.ascontiguousarray(f_energy))
 
 
 def split_environment(env, size, source_size, clamp=None):
@@ -422,7 +503,7 @@ def check_prefilter_options(env, size, levels, samples, source_size):
 def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress=None, level=0):
     """One level of face n at alpha: direct sums over a coarse mip for wide lobes, filtered
     importance sampling of the pyramid for narrow ones, the hot points exactly."""
-    p_dirs, p_energy = split.points(alpha)
+    tree = split.hot_tree(alpha)
     code = lattice_code(lattice)
     direct, m = level_method(n, alpha, source_size)
     if direct:
@@ -432,10 +513,10 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
     faces = []
     for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
         if direct:
-            faces.append(_direct_faces(n, code, face, face + 1, src_dirs, src, p_dirs, p_energy, alpha))
+            faces.append(_direct_faces(n, code, face, face + 1, src_dirs, src, *tree, alpha))
         else:
             faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
-                                          p_dirs, p_energy, alpha))
+                                          *tree, alpha))
         if progress:
             progress(level, face + 1, 6)
     return np.concatenate(faces)
