@@ -12,7 +12,6 @@ import os
 import shutil
 import subprocess
 
-import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 IN_CI = bool(os.environ.get("ENVBAKE_CI"))
@@ -24,7 +23,9 @@ HDRIS = ("apartment", "bridge", "city", "dawn", "esplanade", "forest", "hall", "
 def unavailable(what, how):
     """Skip (or, in CI, fail) a test whose client is missing."""
     if IN_CI:
+        import pytest                 # here, so that benchmarks/ can use this module without it
         pytest.fail(f"{what} is required in CI: {how}")
+    import pytest
     pytest.skip(f"{what} is not available ({how})")
 
 
