@@ -22,10 +22,9 @@ HDRIS = ("apartment", "bridge", "city", "dawn", "esplanade", "forest", "hall", "
 
 def unavailable(what, how):
     """Skip (or, in CI, fail) a test whose client is missing."""
+    import pytest                     # here, so that benchmarks/ can use this module without it
     if IN_CI:
-        import pytest                 # here, so that benchmarks/ can use this module without it
         pytest.fail(f"{what} is required in CI: {how}")
-    import pytest
     pytest.skip(f"{what} is not available ({how})")
 
 
