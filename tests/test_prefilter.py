@@ -109,10 +109,10 @@ def test_the_hot_tree_matches_the_flat_sum():
     split = Split(None, dirs, rng.uniform(0, 1, (20000, 3)) * 1e-3, np.array([0.2126, 0.7152, 0.0722]))
     for alpha in (0.04, 0.36):
         tree, flat = split.hot_tree(alpha), split.hot_tree(alpha, near=math.inf)
-        assert len(tree[0]) > 1 and len(flat[0]) == 1        # the tree has far cells to merge
+        assert len(tree[0]) > len(flat[0]) and flat[5] == 0     # nodes above the clusters
         for r in g.cube_directions(4).reshape(-1, 3):
-            a = np.array(hot_sum(*r, *tree, alpha))
-            b = np.array(hot_sum(*r, *flat, alpha))
+            a = np.array(hot_sum(*r, *tree[:6], np.empty(tree[6], np.int64), alpha))
+            b = np.array(hot_sum(*r, *flat[:6], np.empty(flat[6], np.int64), alpha))
             assert np.abs(a - b).max() < 0.01 * b.mean(), (alpha, a, b)
 
 

@@ -16,9 +16,10 @@ the sphere with a zonal kernel. We split the environment in two, L = L_res + L_h
   windows; in mostly dark scenes T may drop to the mean, see split_hot). Each is a point of
   energy E_j = L_hot,j omega_j at its direction; per level they are merged into clusters much
   smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ / C(alpha), is exact up to the
-  cluster size: no fireflies, no blotches, energy kept. It is summed over a two-level tree
-  (Split.hot_tree): clusters within 4 lobe widths of r one by one, farther ones by coarse
-  cells at most 1/6 as wide as their distance, so thousands of hot texels stay cheap. The
+  cluster size: no fireflies, no blotches, energy kept. It is summed over a tree of cube-grid
+  cells (Split.hot_tree, as Barnes & Hut's): clusters within 4 lobe widths of r one by one,
+  farther cells as single points once r is 6 cell radii away, so thousands of hot texels
+  stay cheap. The
   lower T, the smaller the residual's contrast and the error of sampling it: on photographed
   HDRIs with lamps and windows T = 64x the mean left 3-4% (19% in a studio) at r = 0.2.
 - L_res = L min(1, T/Y): the rest, with luminance at most T. Its part is estimated by
@@ -66,6 +67,7 @@ LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute 
                         # 2-4x more accurate at the same cost (benchmarks/)
 MAX_SOURCE_SIZE = 512
 NEAR_LOBES = 4.0        # hot clusters within this many lobe widths of r count one by one
+OPENING = 6.0           # ... beyond that, a tree node is one point once r is OPENING radii away
 DIRECT_BUDGET = 40e6    # texel pairs up to which a level sums a coarse mip instead of sampling
 
 
@@ -195,12 +197,9 @@ def reduce_cube(faces, size):
     return faces
 
 
-def cluster_points(dirs, energy, weights, cell_angle):
-    """Merge points into the cells of a cube grid whose texels are about cell_angle across:
-    energy summed, direction the luminance-weighted mean. Deterministic (sorted by cell)."""
-    if dirs.shape[0] == 0:
-        return dirs, energy
-    grid = int(min(4096, 2 ** math.ceil(math.log2(max(1.0, 2.0 / cell_angle)))))
+def _group(dirs, energy, weights, grid):
+    """Points grouped by the cells of a cube grid of grid x grid per face, in cell order:
+    (cell directions (the luminance-weighted mean), cell energies (summed), each point's cell)."""
     face, sc, tc = directions_to_face(dirs)
     col = np.clip(((sc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
     row = np.clip(((tc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
@@ -211,6 +210,20 @@ def cluster_points(dirs, energy, weights, cell_angle):
     d = np.zeros((keys.size, 3))
     np.add.at(d, inverse, dirs * lum[:, None])
     d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return d, e, inverse
+
+
+def grid_for(cell_angle):
+    """Cells per face side of a cube grid whose cells are about cell_angle across."""
+    return int(min(4096, 2 ** math.ceil(math.log2(max(1.0, 2.0 / cell_angle)))))
+
+
+def cluster_points(dirs, energy, weights, cell_angle):
+    """Merge points into the cells of a cube grid whose texels are about cell_angle across:
+    energy summed, direction the luminance-weighted mean. Deterministic (sorted by cell)."""
+    if dirs.shape[0] == 0:
+        return dirs, energy
+    d, e, _ = _group(dirs, energy, weights, grid_for(cell_angle))
     return d, e
 
 
@@ -245,34 +258,46 @@ def lobe_sum(rx, ry, rz, dirs, values, alpha):
 
 
 @njit(**NJIT)
-def hot_sum(rx, ry, rz, c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs, f_energy, alpha):
+def _node_term(rx, ry, rz, n_dirs, n_energy, k, alpha):
+    c = rx * n_dirs[k, 0] + ry * n_dirs[k, 1] + rz * n_dirs[k, 2]
+    if c <= 0.0:
+        return 0.0, 0.0, 0.0
+    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+    return n_energy[k, 0] * w, n_energy[k, 1] * w, n_energy[k, 2] * w
+
+
+@njit(**NJIT)
+def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack, alpha):
     """The hot points' part at r, sum_j E_j D(h_j)(r.w_j)+ (energies already divided by
-    C(alpha)), over a two-level tree (HotTree): a coarse cell whose direction lies within its
-    near angle of r adds its fine clusters one by one, a farther one its aggregate."""
+    C(alpha)), over the tree of Split.hot_tree: from each top node down, a node whose
+    direction is farther from r than its opening angle (cosine n_cos_open) adds its aggregate,
+    a nearer one its children; leaves (n_first < 0) are the clusters themselves. `stack` is
+    scratch space (Split.hot_tree says how much)."""
     h0 = 0.0
     h1 = 0.0
     h2 = 0.0
-    for k in range(c_dirs.shape[0]):
-        c = rx * c_dirs[k, 0] + ry * c_dirs[k, 1] + rz * c_dirs[k, 2]
-        if c > c_cos_near[k]:
-            for p in range(c_start[k], c_end[k]):
-                cp = rx * f_dirs[p, 0] + ry * f_dirs[p, 1] + rz * f_dirs[p, 2]
-                if cp > 0.0:
-                    w = d_ggx(math.sqrt(0.5 * (1.0 + cp)), alpha) * cp
-                    h0 += f_energy[p, 0] * w
-                    h1 += f_energy[p, 1] * w
-                    h2 += f_energy[p, 2] * w
-        elif c > 0.0:
-            w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
-            h0 += c_energy[k, 0] * w
-            h1 += c_energy[k, 1] * w
-            h2 += c_energy[k, 2] * w
+    for root in range(top, n_dirs.shape[0]):
+        stack[0] = root
+        depth = 1
+        while depth > 0:
+            depth -= 1
+            k = stack[depth]
+            if n_first[k] >= 0 and (rx * n_dirs[k, 0] + ry * n_dirs[k, 1] + rz * n_dirs[k, 2]
+                                    >= n_cos_open[k]):
+                for child in range(n_first[k], n_last[k]):
+                    stack[depth] = child
+                    depth += 1
+            else:
+                t0, t1, t2 = _node_term(rx, ry, rz, n_dirs, n_energy, k, alpha)
+                h0 += t0
+                h1 += t1
+                h2 += t2
     return h0, h1, h2
 
 
 @njit(**NJIT_PARALLEL)
 def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
-                     c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs, f_energy, alpha):
+                     n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha):
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     nsamples = s_dirs.shape[0]
@@ -282,6 +307,7 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
     for fj in prange(nf * n):
         face = face0 + fj // n
         j = fj % n
+        stack = np.empty(stack_size, np.int64)
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
             t, b = tangent_frame(rx, ry, rz)
@@ -296,8 +322,8 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
                 a0 += cr * s_nol[k]
                 a1 += cg * s_nol[k]
                 a2 += cb * s_nol[k]
-            h0, h1, h2 = hot_sum(rx, ry, rz, c_dirs, c_energy, c_cos_near, c_start, c_end,
-                                 f_dirs, f_energy, alpha)
+            h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
+                                 stack, alpha)
             out[fj // n, j, i, 0] = a0 / wsum + h0
             out[fj // n, j, i, 1] = a1 / wsum + h1
             out[fj // n, j, i, 2] = a2 / wsum + h2
@@ -305,42 +331,44 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
 
 
 @njit(**NJIT)
-def _direct_value(rx, ry, rz, src_dirs, src_energy, c_dirs, c_energy, c_cos_near, c_start, c_end,
-                  f_dirs, f_energy, alpha):
+def _direct_value(rx, ry, rz, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last,
+                  top, stack, alpha):
     """P(r) summed over source points, sum L_j omega_j w / sum omega_j w with
     w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (hot_sum)."""
     a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
-    h0, h1, h2 = hot_sum(rx, ry, rz, c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs,
-                         f_energy, alpha)
+    h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack,
+                         alpha)
     return a0 / wsum + h0, a1 / wsum + h1, a2 / wsum + h2
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, c_dirs, c_energy, c_cos_near,
-                  c_start, c_end, f_dirs, f_energy, alpha):
+def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, n_dirs, n_energy, n_cos_open,
+                  n_first, n_last, top, stack_size, alpha):
     """_direct_value at every texel of faces face0..face1-1 of an n x n cube."""
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     for fj in prange(nf * n):
         face = face0 + fj // n
         j = fj % n
+        stack = np.empty(stack_size, np.int64)
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
             out[fj // n, j, i, 0], out[fj // n, j, i, 1], out[fj // n, j, i, 2] = _direct_value(
-                rx, ry, rz, src_dirs, src_energy, c_dirs, c_energy, c_cos_near, c_start, c_end,
-                f_dirs, f_energy, alpha)
+                rx, ry, rz, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last,
+                top, stack, alpha)
     return out
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_at(dirs, src_dirs, src_energy, c_dirs, c_energy, c_cos_near, c_start, c_end, f_dirs,
-               f_energy, alpha):
+def _direct_at(dirs, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
+               stack_size, alpha):
     """_direct_value at each of `dirs` (K, 3)."""
     out = np.empty((dirs.shape[0], 3))
     for k in prange(dirs.shape[0]):
+        stack = np.empty(stack_size, np.int64)
         out[k, 0], out[k, 1], out[k, 2] = _direct_value(
-            dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy, c_dirs, c_energy,
-            c_cos_near, c_start, c_end, f_dirs, f_energy, alpha)
+            dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy, n_dirs, n_energy, n_cos_open,
+            n_first, n_last, top, stack, alpha)
     return out
 
 
@@ -433,40 +461,44 @@ class Split:
         return dirs, energy / normalisation(alpha)
 
     def hot_tree(self, alpha, near=NEAR_LOBES):
-        """The clusters of points() grouped into coarse cells of about near/6 lobe widths:
-        (coarse directions, coarse energies, cosine of each cell's near angle, start, end of
-        its clusters, cluster directions, cluster energies), the arguments of hot_sum. Within
-        `near` lobe widths (plus the cell's own radius) of r a cell's clusters count one by
-        one; beyond, where a cell is at most 1/6 as wide as its distance from r, its
-        luminance-weighted centre carries its energy (the error of that is second order in
-        the ratio, under 5% of the far cells' small part)."""
-        f_dirs, f_energy = self.points(alpha)
-        if not math.isfinite(near) or len(f_dirs) == 0:
-            one = np.ones(min(1, len(f_dirs)))
-            return (np.zeros((len(one), 3)), np.zeros((len(one), 3)), -2.0 * one,
-                    np.zeros(len(one), np.int64), np.full(len(one), len(f_dirs), np.int64),
-                    f_dirs, f_energy)
-        radius = near * lobe_width(alpha)
-        grid = int(min(4096, 2 ** math.ceil(math.log2(max(1.0, 12.0 / radius)))))
-        face, sc, tc = directions_to_face(f_dirs)
-        col = np.clip(((sc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
-        row = np.clip(((tc + 1) * 0.5 * grid).astype(np.int64), 0, grid - 1)
-        keys, inverse = np.unique((face * grid + row) * grid + col, return_inverse=True)
-        order = np.argsort(inverse, kind="stable")
-        f_dirs, f_energy, inverse = f_dirs[order], f_energy[order], inverse[order]
-        counts = np.bincount(inverse, minlength=keys.size)
-        end = np.cumsum(counts)
-        c_energy = np.zeros((keys.size, 3))
-        np.add.at(c_energy, inverse, f_energy)
-        lum = np.maximum(f_energy @ self.weights, 1e-300)
-        c_dirs = np.zeros((keys.size, 3))
-        np.add.at(c_dirs, inverse, f_dirs * lum[:, None])
-        c_dirs /= np.linalg.norm(c_dirs, axis=1, keepdims=True)
-        spread = np.zeros(keys.size)
-        np.maximum.at(spread, inverse, np.arccos(np.clip(np.sum(f_dirs * c_dirs[inverse], 1), -1, 1)))
-        cos_near = np.cos(np.minimum(math.pi, radius + spread))
-        return (c_dirs, c_energy, np.where(radius + spread >= math.pi, -2.0, cos_near),
-                end - counts, end, np.ascontiguousarray(f_dirs), np.ascontiguousarray(f_energy))
+        """The clusters of points() in a tree for hot_sum: (node directions, energies, cosine
+        of the opening angle, first and last child, index of the first top node, the stack
+        size a walk needs). Leaves are
+        the clusters; each level above groups the one below into cube-grid cells 4x wider,
+        the first about near/6 lobe widths across. A node counts as one point (its
+        luminance-weighted centre) when r is farther from it than `near` lobe widths and than
+        OPENING times its radius, each plus its radius (the error is second order in
+        radius/distance and falls on the far nodes' small part); nearer, its children count.
+        near = inf: every cluster one by one (the brute force of `envbake check`)."""
+        dirs, energy = self.points(alpha)
+        count = len(dirs)
+        levels = [[dirs, energy, np.zeros(count), np.full(count, -1), np.full(count, -1)]]
+        if len(dirs) and math.isfinite(near):
+            cell = near * lobe_width(alpha) / 6.0
+            offset = 0
+            while len(levels[-1][0]) > 6 and cell < 4.0:
+                child = levels[-1]
+                d, e, inverse = _group(child[0], child[1], self.weights, grid_for(cell))
+                cell *= 4.0
+                if len(d) == len(child[0]):          # nothing merged at this width: wider
+                    continue
+                order = np.argsort(inverse, kind="stable")     # children contiguous per parent
+                child[:] = [a[order] for a in child]
+                inverse = inverse[order]
+                counts = np.bincount(inverse, minlength=len(d))
+                last = np.cumsum(counts) + offset
+                radius = np.zeros(len(d))
+                angle = np.arccos(np.clip(np.sum(child[0] * d[inverse], 1), -1.0, 1.0))
+                np.maximum.at(radius, inverse, angle + child[2])
+                offset += len(child[0])
+                levels.append([d, e, radius, last - counts, last])
+        n_dirs, n_energy, radius, first, last = (np.concatenate(column) for column in zip(*levels))
+        opening = np.maximum(near * lobe_width(alpha), OPENING * radius) + radius
+        cos_open = np.where(opening >= math.pi, -2.0, np.cos(np.minimum(opening, math.pi)))
+        children = int(max(1, (last - first).max(initial=0)))
+        return (np.ascontiguousarray(n_dirs), np.ascontiguousarray(n_energy), cos_open,
+                first.astype(np.int64), last.astype(np.int64), len(n_dirs) - len(levels[-1][0]),
+                len(levels) * children + 1)
 
 
 def split_environment(env, size, source_size, clamp=None):
