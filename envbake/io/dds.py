@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, UsageError
+from .files import read_bytes
 from .formats import BY_D3DFMT, BY_DXGI, FORMATS, decode_surface, encode_surface
 from .limits import check_dimensions
 from .ranges import fit_levels
@@ -183,9 +184,4 @@ def decode_dds(data, source="DDS file", decode=True):
 
 
 def read_dds(path, decode=True):
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
-    return decode_dds(data, str(path), decode)
+    return decode_dds(read_bytes(path), str(path), decode)

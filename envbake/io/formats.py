@@ -123,33 +123,6 @@ def unpack_rgb9e5(packed):
                     -1).astype(np.float32)
 
 
-def _encode(pixels, fmt):
-    """Texels (..., C) float -> bytes of format fmt (missing channels: 0, alpha: 1)."""
-    c = pixels.shape[-1]
-    if fmt.name in ("r11g11b10f", "rgb9e5"):
-        rgb = pixels[..., :3] if c >= 3 else np.concatenate(
-            [pixels, np.zeros(pixels.shape[:-1] + (3 - c,), pixels.dtype)], -1)
-        packed = pack_r11g11b10f(rgb) if fmt.name == "r11g11b10f" else pack_rgb9e5(rgb)
-        return packed.astype("<u4").tobytes()
-    out = np.zeros(pixels.shape[:-1] + (fmt.channels,), np.float32)
-    k = min(c, fmt.channels)
-    out[..., :k] = pixels[..., :k]
-    if fmt.channels == 4 and c < 4:
-        out[..., 3] = 1.0
-    dtype = "<f2" if fmt.name.endswith("16f") else "<f4"
-    return out.astype(dtype).tobytes()
-
-
-def _decode(buf, fmt, shape):
-    if fmt.name == "r11g11b10f":
-        return unpack_r11g11b10f(np.frombuffer(buf, "<u4").reshape(shape))
-    if fmt.name == "rgb9e5":
-        return unpack_rgb9e5(np.frombuffer(buf, "<u4").reshape(shape))
-    dtype = "<f2" if fmt.name.endswith("16f") else "<f4"
-    with np.errstate(invalid="ignore"):       # a corrupt file's signalling NaNs become quiet ones
-        return np.frombuffer(buf, dtype).reshape(shape + (fmt.channels,)).astype(np.float32) + 0
-
-
 def encode_surface(pixels, fmt, bc6h_quality="basic"):
     """Texels (h, w, C) float, already within the format's range -> the surface's bytes
     (missing channels 0, alpha 1)."""

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, UsageError
+from .files import read_bytes
 from .formats import BY_VK, FORMATS, decode_surface, encode_surface
 from .limits import check_dimensions
 from .ranges import fit_levels
@@ -227,9 +228,4 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
 
 
 def read_ktx2(path, decode=True):
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
-    return decode_ktx2(data, str(path), decode)
+    return decode_ktx2(read_bytes(path), str(path), decode)
