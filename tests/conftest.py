@@ -16,14 +16,16 @@ def direction_coded(d):
     return (0.5 + 0.5 * d).astype(np.float32)
 
 
-@pytest.fixture
-def run():
+def invoke(*args):
     """Invoke the CLI in-process; returns click's Result (exit_code, stdout, stderr)."""
     from envbake.cli.main import cli
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
 
-    def _run(*args):
-        return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
-    return _run
+
+@pytest.fixture
+def run():
+    """invoke, as a fixture."""
+    return invoke
 
 
 @pytest.fixture

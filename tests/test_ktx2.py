@@ -14,7 +14,7 @@ from envbake.io.formats import FORMATS
 from envbake.pipeline.conventions import CONVENTIONS
 
 from clients import node_package
-from conftest import DATA
+from conftest import DATA, invoke
 
 PARSE = r"""
 import { read } from '%(module)s';
@@ -60,28 +60,25 @@ VK = {"rgba16f": 97, "rgba32f": 109, "r11g11b10f": 122, "rgb9e5": 123, "bc6h": 1
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    from click.testing import CliRunner
-    from envbake.cli.main import cli
     folder = tmp_path_factory.mktemp("ktx2")
-    run = lambda *a: CliRunner().invoke(cli, [str(x) for x in a], catch_exceptions=False)  # noqa: E731
     src = f"{DATA}/sky_sun.hdr"
     out = {}
     for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"):
         out[f"specular-{fmt}"] = (folder / f"spec_{fmt}.ktx2", fmt, 6, 0, 4)
-        assert run("prefilter", src, "-o", out[f"specular-{fmt}"][0], "--size", 32, "--levels", 4,
-                   "--format", fmt).exit_code == 0
+        assert invoke("prefilter", src, "-o", out[f"specular-{fmt}"][0], "--size", 32, "--levels", 4,
+                      "--format", fmt).exit_code == 0
     out["array"] = (folder / "array.ktx2", "rgba16f", 6, 2, 2)
-    assert run("prefilter", src, f"{DATA}/direction.exr", "-o", out["array"][0], "--size", 16).exit_code == 0
+    assert invoke("prefilter", src, f"{DATA}/direction.exr", "-o", out["array"][0], "--size", 16).exit_code == 0
     out["irradiance"] = (folder / "irr.ktx2", "rgba16f", 6, 0, 1)
-    assert run("irradiance", src, "-o", out["irradiance"][0], "--size", 8).exit_code == 0
+    assert invoke("irradiance", src, "-o", out["irradiance"][0], "--size", 8).exit_code == 0
     out["latlong"] = (folder / "latlong.ktx2", "rgba32f", 1, 0, 1)
-    assert run("convert", src, "-o", out["latlong"][0], "--layout", "latlong", "--size", 64,
-               "--format", "rgba32f").exit_code == 0
+    assert invoke("convert", src, "-o", out["latlong"][0], "--layout", "latlong", "--size", 64,
+                  "--format", "rgba32f").exit_code == 0
     for fmt, cloth in (("rg16f", False), ("rg32f", False), ("rg16f", True)):
         key = f"lut-{fmt}{'-cloth' if cloth else ''}"
         out[key] = (folder / f"{key}.ktx2", fmt.replace("rg", "rgba") if cloth else fmt, 1, 0, 1)
-        assert run("lut", "-o", out[key][0], "--size", 16, "--samples", 64, "--format", fmt,
-                   *(["--cloth"] if cloth else [])).exit_code == 0
+        assert invoke("lut", "-o", out[key][0], "--size", 16, "--samples", 64, "--format", fmt,
+                      *(["--cloth"] if cloth else [])).exit_code == 0
     return out
 
 

@@ -8,11 +8,10 @@ import pytest
 
 from envbake.io.dds import read_dds
 from envbake.io.ktx2 import read_ktx2
-from envbake.pipeline.inputs import read_cube_levels
 from envbake.pipeline.preview import _lut_lookup
 from envbake.sphere.resample import pad_pyramid, sample_cube_trilinear
 
-from conftest import DATA
+from conftest import DATA, invoke
 from gl_client import GL, upload_file, walk_dds
 
 TOLERANCE = 0.02      # colours of the direction-coded map span 0 .. 1
@@ -64,38 +63,31 @@ def compare_cube(gl, path, cube_index=0, levels=None):
 @pytest.fixture(scope="module")
 def bakes(tmp_path_factory):
     """Direction-coded cube maps of every DDS kind envbake writes."""
-    from click.testing import CliRunner
-    from envbake.cli.main import cli
     folder = tmp_path_factory.mktemp("gl")
-    run = lambda *a: CliRunner().invoke(cli, [str(x) for x in a], catch_exceptions=False)  # noqa: E731
     src = f"{DATA}/direction.exr"
     files = {}
-    for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5"):
-        files[f"prefilter-{fmt}"] = folder / f"spec_{fmt}.dds"
-        assert run("prefilter", src, "-o", files[f"prefilter-{fmt}"], "--size", 32,
-                   "--format", fmt).exit_code == 0
-    files["irradiance"] = folder / "irr.dds"
-    assert run("irradiance", src, "-o", files["irradiance"], "--size", 16).exit_code == 0
-    files["convert"] = folder / "cube.dds"
-    assert run("convert", src, "-o", files["convert"], "--layout", "cube", "--size", 32).exit_code == 0
-    files["legacy"] = folder / "legacy.dds"
-    assert run("prefilter", src, "-o", files["legacy"], "--size", 16, "--dds-header", "legacy").exit_code == 0
-    files["array"] = folder / "array.dds"
-    assert run("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["array"], "--size", 16).exit_code == 0
-    for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"):
-        for ext in (("dds", "ktx2") if fmt == "bc6h" else ("ktx2",)):
+    for ext in ("dds", "ktx2"):
+        for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"):
             files[f"{ext}-{fmt}"] = folder / f"spec_{fmt}.{ext}"
-            assert run("prefilter", src, "-o", files[f"{ext}-{fmt}"], "--size", 32,
-                       "--format", fmt).exit_code == 0
+            assert invoke("prefilter", src, "-o", files[f"{ext}-{fmt}"], "--size", 32,
+                          "--format", fmt).exit_code == 0
+    files["irradiance"] = folder / "irr.dds"
+    assert invoke("irradiance", src, "-o", files["irradiance"], "--size", 16).exit_code == 0
+    files["convert"] = folder / "cube.dds"
+    assert invoke("convert", src, "-o", files["convert"], "--layout", "cube", "--size", 32).exit_code == 0
+    files["legacy"] = folder / "legacy.dds"
+    assert invoke("prefilter", src, "-o", files["legacy"], "--size", 16, "--dds-header", "legacy").exit_code == 0
+    files["array"] = folder / "array.dds"
+    assert invoke("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["array"], "--size", 16).exit_code == 0
     files["ktx2-irradiance"] = folder / "irr.ktx2"
-    assert run("irradiance", src, "-o", files["ktx2-irradiance"], "--size", 16).exit_code == 0
+    assert invoke("irradiance", src, "-o", files["ktx2-irradiance"], "--size", 16).exit_code == 0
     files["ktx2-array"] = folder / "array.ktx2"
-    assert run("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["ktx2-array"], "--size", 16).exit_code == 0
+    assert invoke("prefilter", src, f"{DATA}/sky_sun.hdr", "-o", files["ktx2-array"], "--size", 16).exit_code == 0
     return files
 
 
-@pytest.mark.parametrize("kind", ["prefilter-rgba16f", "prefilter-rgba32f", "prefilter-r11g11b10f",
-                                  "prefilter-rgb9e5", "irradiance", "convert", "legacy",
+@pytest.mark.parametrize("kind", ["dds-rgba16f", "dds-rgba32f", "dds-r11g11b10f", "dds-rgb9e5",
+                                  "irradiance", "convert", "legacy",
                                   "ktx2-rgba16f", "ktx2-rgba32f", "ktx2-r11g11b10f", "ktx2-rgb9e5",
                                   "ktx2-irradiance"])
 def test_cube_maps_sample_in_opengl_as_envbake_reads_them(gl, bakes, kind):
@@ -115,7 +107,7 @@ def test_cube_map_arrays_sample_cube_by_cube(gl, bakes, kind):
 def test_bc6h_cube_maps_sample_like_their_uncompressed_bake(gl, bakes, ext):
     """The driver decodes the BPTC blocks of every level; they agree with the rgba32f bake of
     the same input within BC6H's error (a wrong face or level would be off by order 1)."""
-    levels = read_dds(bakes["prefilter-rgba32f"]).levels
+    levels = read_dds(bakes["dds-rgba32f"]).levels
     assert compare_cube(gl, bakes[f"{ext}-bc6h"], 0, levels) < 0.06
 
 
@@ -123,7 +115,7 @@ def test_bc6h_cube_maps_sample_like_their_uncompressed_bake(gl, bakes, ext):
 def test_a_flipped_face_fails(gl, bakes, face, tmp_path):
     """The comparison has teeth: the same file with one face flipped top to bottom in every
     level (as a wrong convention would store it) is off by order 1."""
-    data = bytearray(open(bakes["prefilter-rgba32f"], "rb").read())
+    data = bytearray(open(bakes["dds-rgba32f"], "rb").read())
     _, width, _, levels, _ = walk_dds(bytes(data))
     pos = 148
     for f in range(6):
@@ -136,7 +128,7 @@ def test_a_flipped_face_fails(gl, bakes, face, tmp_path):
             pos += size
     flipped = tmp_path / "flipped.dds"
     flipped.write_bytes(bytes(data))
-    levels = [lv for lv in read_dds(bakes["prefilter-rgba32f"]).levels]     # what it should be
+    levels = [lv for lv in read_dds(bakes["dds-rgba32f"]).levels]     # what it should be
     assert compare_cube(gl, flipped, 0, levels) > 0.3
 
 
