@@ -58,6 +58,11 @@ def test_convert_lut_bake_preview_defaults(work):
     r = _envbake(work, "lut", "--size", "8", "--samples", "16")
     assert r.returncode == 0 and r.stderr.strip() == "envbake: wrote brdf_lut.dds"
     assert read_dds(work / "brdf_lut.dds").levels[0].shape == (1, 8, 8, 2)
+    r = _envbake(work, "ltc", "--size", "8")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.splitlines() == ["envbake: wrote ltc_1.dds", "envbake: wrote ltc_2.dds"]
+    for name in ("ltc_1.dds", "ltc_2.dds"):
+        assert read_dds(work / name).levels[0].shape == (1, 8, 8, 4)
     r = _envbake(work, "bake", "dir.exr", "--size", "16", "--lut-size", "8", "--lut-samples", "16")
     assert r.returncode == 0 and r.stderr.strip() == "envbake: wrote dir/", r.stderr
     assert sorted(os.listdir(work / "dir")) == ["brdf_lut.dds", "irradiance.dds", "manifest.json",
@@ -100,7 +105,8 @@ def test_never_over_an_input(work):
 def test_help_shows_the_short_form_first(run):
     for cmd, short in (("irradiance", "$ envbake irradiance sky.exr\n"),
                        ("prefilter", "$ envbake prefilter --levels 5 sky.exr\n"),
-                       ("bake", "$ envbake bake sky.hdr\n"), ("lut", "$ envbake lut\n")):
+                       ("bake", "$ envbake bake sky.hdr\n"), ("lut", "$ envbake lut\n"),
+                       ("ltc", "$ envbake ltc\n")):
         text = run(cmd, "--help").stdout
         examples = [ln.strip() for ln in text.splitlines() if ln.strip().startswith("$ envbake")]
         assert examples[0] + "\n" == short.strip() + "\n", (cmd, examples)
