@@ -100,6 +100,23 @@ def test_a_dark_room_with_bright_panels_against_brute_force():
         assert relative_errors(got, ref, w).mean() < 0.03, (r, relative_errors(got, ref, w).mean())
 
 
+def test_a_photographed_studio_against_brute_force(tmp_path_factory):
+    """The studio HDRI (mean 150 x the median: softboxes in a dark room) at level r = 0.2:
+    the residual's contrast bounded by 32 x the median keeps the dark walls from catching
+    the sampled softboxes (bounded by 256 x the median: 2.4%; now 0.9%)."""
+    import envbake
+    from clients import real_hdri
+    from envbake.pipeline.measure import relative_errors
+    env = envbake.load_environment(real_hdri(tmp_path_factory, "studio"))
+    chain = prefilter_environment(env, size=64, levels=6)
+    r = roughness_of_levels(6)[1]
+    dirs = g.cube_directions(32).reshape(-1, 3)[::37]
+    ref = naive.prefilter_brute_force(env.kind, env.pixels, dirs, r * r)
+    got = chain[1].reshape(-1, 3)[::37].astype(np.float64)
+    error = relative_errors(got, ref, luminance_weights(env.colour_space)).mean()
+    assert error < 0.015, error
+
+
 def test_the_hot_tree_matches_the_flat_sum():
     """Far hot clusters summed by coarse cells stay within 1% of summing every cluster."""
     from envbake.lighting.specular import Split, hot_sum

@@ -58,8 +58,8 @@ from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_tri
 from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
 HOT_RATIO = 8.0         # texels brighter than this times the mean luminance are points
-MIN_HOT_RATIO = 1.0     # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot)
-MEDIAN_RATIO = 256.0
+MIN_HOT_RATIO = 0.25    # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot),
+MEDIAN_RATIO = 32.0     # but never below MIN_HOT_RATIO x the mean
 MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
 SPLAT_SUBPOINTS = 4     # each hot texel is 4 x 4 points
 DEFAULT_SAMPLES = 128   # per texel of a sampled level (256 halves the error, at 1.5x the time)
@@ -149,8 +149,10 @@ def split_hot(env, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_
 
     of the luminance (raised to keep at most max_hot texels). The median term bounds the
     residual's contrast in scenes that are mostly dark around bright lights (a studio: mean
-    180 x the median), where filtered sampling of the residual would leak the lights into the
-    dark; elsewhere T is ratio x the mean. Each hot texel is sub x sub points sharing its
+    150 x the median), where filtered sampling of the residual would leak the lights into the
+    dark (measured on the studio HDRI of the benchmarks, level r = 0.2: 6.0% mean error with
+    T bounded by 256 x the median and the mean, 1.5% with 32 x the median and a quarter of the
+    mean, for about 1 s more of hot points); elsewhere T is ratio x the mean. Each hot texel is sub x sub points sharing its
     energy, so that splatting them into a cube of about the same resolution covers texels
     evenly."""
     lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
