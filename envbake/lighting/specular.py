@@ -53,7 +53,7 @@ from ..config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_
 from ..errors import UsageError
 from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_solid_angles,
                                directions_to_face, directions_to_texel, latlong_solid_angles,
-                               lattice_code, texel_cells, texel_direction)
+                               lattice_code, texel_cells, texel_direction, texel_directions)
 from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
 from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
@@ -344,24 +344,6 @@ def _direct_value(rx, ry, rz, src_dirs, src_energy, n_dirs, n_energy, n_cos_open
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_faces(n, lattice, face0, face1, src_dirs, src_energy, n_dirs, n_energy, n_cos_open,
-                  n_first, n_last, top, stack_size, alpha):
-    """_direct_value at every texel of faces face0..face1-1 of an n x n cube."""
-    nf = face1 - face0
-    out = np.empty((nf, n, n, 3), np.float32)
-    for fj in prange(nf * n):
-        face = face0 + fj // n
-        j = fj % n
-        stack = np.empty(stack_size, np.int64)
-        for i in range(n):
-            rx, ry, rz = texel_direction(lattice, face, i, j, n)
-            out[fj // n, j, i, 0], out[fj // n, j, i, 1], out[fj // n, j, i, 2] = _direct_value(
-                rx, ry, rz, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last,
-                top, stack, alpha)
-    return out
-
-
-@njit(**NJIT_PARALLEL)
 def _direct_at(dirs, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
                stack_size, alpha):
     """_direct_value at each of `dirs` (K, 3)."""
@@ -547,7 +529,9 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
     faces = []
     for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
         if direct:
-            faces.append(_direct_faces(n, code, face, face + 1, src_dirs, src, *tree, alpha))
+            dirs = texel_directions(np.arange(face * n * n, (face + 1) * n * n), n, lattice)
+            faces.append(_direct_at(dirs, src_dirs, src, *tree, alpha).astype(np.float32)
+                         .reshape(1, n, n, 3))
         else:
             faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
                                           *tree, alpha))
