@@ -44,7 +44,7 @@ from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import UsageError
-from ..sphere.sampling import sample_ggx_visible_normal, smith_g1_ggx
+from ..sphere.sampling import sample_ggx_visible_normal
 from .brdf import d_ggx, smith_lambda
 
 MIN_ALPHA = 1e-5            # alpha floor at roughness 0 (Heitz: 0.00001)

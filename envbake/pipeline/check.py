@@ -37,7 +37,8 @@ from ..sphere.geometry import cube_directions, texel_directions
 from . import detection
 from .measure import relative_errors, sample_texels, summarise
 from .baking import file_sha256
-from .inputs import GPU_CONTAINERS, extension, load_environment, read_cube_levels, read_raw
+from .inputs import (GPU_CONTAINERS, extension, load_environment, read_cube_levels, read_raw,
+                     read_table)
 
 KINDS = ("specular", "irradiance", "sh", "lut")
 MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut"}
@@ -195,13 +196,11 @@ def read_cube_file(f):
 
 def read_lut(path):
     """(N, N, C >= 2) float32 of a LUT file (DDS, KTX2 or an image)."""
-    ext = extension(path)
-    table = GPU_CONTAINERS[ext](path).levels[0][0] if ext in GPU_CONTAINERS else \
-        images.read_image(path).pixels
+    table = read_table(path)
     if table.ndim != 3 or table.shape[0] != table.shape[1] or table.shape[2] < 2:
         raise InputError(f"{path}: a BRDF LUT is N x N with at least two channels, not "
                          f"{'x'.join(map(str, table.shape))}")
-    return np.ascontiguousarray(table, np.float32)
+    return table
 
 
 # --------------------------------------------------------------------------- the figures

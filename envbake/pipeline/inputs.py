@@ -156,6 +156,15 @@ def read_cube_levels(path, cube=0):
     return levels, "exr"
 
 
+def read_table(path):
+    """(H, W, C) float32: the top level of a 2D table file (a LUT, an LTC table) in a DDS,
+    a KTX2 or an image."""
+    ext = extension(path)
+    table = GPU_CONTAINERS[ext](path).levels[0][0] if ext in GPU_CONTAINERS else \
+        images.read_image(path).pixels
+    return np.ascontiguousarray(table, np.float32)
+
+
 def read_ltc_tables(path):
     """The two LTC tables (N, N, 4) named by `path`: X.ext means X_1.ext and X_2.ext, and
     X_1.ext or X_2.ext name their pair (.dds, .ktx2 or .exr)."""
@@ -166,14 +175,11 @@ def read_ltc_tables(path):
     tables = []
     for k in (1, 2):
         name = f"{stem}_{k}{ext}"
-        if ext in GPU_CONTAINERS:
-            table = GPU_CONTAINERS[ext](name).levels[0][0]
-        else:
-            table = images.read_image(name).pixels
+        table = read_table(name)
         if table.ndim != 3 or table.shape[0] != table.shape[1] or table.shape[2] < 4 or table.shape[0] < 2:
             raise InputError(f"{name}: an LTC table is N x N with four channels, not "
                              f"{'x'.join(map(str, table.shape))}; write one with `envbake ltc`")
-        tables.append(np.ascontiguousarray(table[..., :4], np.float32))
+        tables.append(np.ascontiguousarray(table[..., :4]))
     if tables[0].shape != tables[1].shape:
         raise InputError(f"{stem}_1{ext} and {stem}_2{ext} differ in size")
     return tuple(tables)

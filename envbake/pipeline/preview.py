@@ -24,7 +24,7 @@ from numba import njit, prange
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import InputError
 from ..lighting.harmonics import normalisation, sh_eval
-from .inputs import read_cube_levels
+from .inputs import read_cube_levels, read_table
 from ..sphere.resample import (Source, bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_cube,
                                to_latlong)
 
@@ -46,14 +46,6 @@ class BakeData:
 
 
 # --------------------------------------------------------------------------- inputs
-
-def _read_lut(path):
-    if path.lower().endswith((".dds", ".ktx2")):
-        from .inputs import GPU_CONTAINERS
-        return GPU_CONTAINERS[os.path.splitext(path)[1].lower()](path).levels[0][0]
-    from ..io.images import read_image
-    return read_image(path).pixels
-
 
 def _manifest_part(manifest_path, manifest):
     """(specular file, LUT file, irradiance SH rows, source, settings) of a manifest, checked
@@ -99,7 +91,7 @@ def load_bake(path):
     levels, lattice = read_cube_levels(os.path.join(folder, spec_file))
     specular = [lv if lattice == "gl" else to_cube(Source("cube", lv, lattice), lv.shape[1])
                 for lv in levels]
-    lut = _read_lut(os.path.join(folder, lut_file))
+    lut = read_table(os.path.join(folder, lut_file))
     if lut.ndim != 3 or lut.shape[2] < 2:
         raise InputError(f"{os.path.join(folder, lut_file)}: a BRDF LUT needs two channels "
                          "(scale, bias)")
