@@ -13,15 +13,16 @@ The weight D(h)(r.l)+ depends only on the angle between r and l, so P is a convo
 the sphere with a zonal kernel. We split the environment in two, L = L_res + L_hot:
 
 - L_hot: the texels brighter than T = 8x the mean luminance (a sun 30,000x the sky, lamps,
-  windows; in mostly dark scenes T may drop to the mean, see split_hot). Each is a point of
+  windows; in mostly dark scenes T drops to 32x the median, never below a quarter of the
+  mean, see split_hot). Each is a point of
   energy E_j = L_hot,j omega_j at its direction; per level they are merged into clusters much
   smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ / C(alpha), is exact up to the
   cluster size: no fireflies, no blotches, energy kept. It is summed over a tree of cube-grid
   cells (Split.hot_tree, as Barnes & Hut's): clusters within 4 lobe widths of r one by one,
   farther cells as single points once r is 6 cell radii away, so thousands of hot texels
-  stay cheap. The
-  lower T, the smaller the residual's contrast and the error of sampling it: on photographed
-  HDRIs with lamps and windows T = 64x the mean left 3-4% (19% in a studio) at r = 0.2.
+  stay cheap. The lower T, the smaller the residual's contrast and the error of sampling
+  it: on photographed HDRIs with lamps and windows T = 64x the mean left 3-4% (19% in a
+  studio) at r = 0.2.
 - L_res = L min(1, T/Y): the rest, with luminance at most T. Its part is estimated by
   importance sampling h ~ D(h)(n.h) with Hammersley points and *filtered* importance sampling
   (Krivanek & Colbert 2008): each sample reads the source pyramid at the level whose texel
@@ -152,9 +153,9 @@ def split_hot(env, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_
     150 x the median), where filtered sampling of the residual would leak the lights into the
     dark (measured on the studio HDRI of the benchmarks, level r = 0.2: 6.0% mean error with
     T bounded by 256 x the median and the mean, 1.5% with 32 x the median and a quarter of the
-    mean, for about 1 s more of hot points); elsewhere T is ratio x the mean. Each hot texel is sub x sub points sharing its
-    energy, so that splatting them into a cube of about the same resolution covers texels
-    evenly."""
+    mean, for about 1 s more of hot points); elsewhere T is ratio x the mean. Each hot texel
+    is sub x sub points sharing its energy, so that splatting them into a cube of about the
+    same resolution covers texels evenly."""
     lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
     omega = env.solid_angles()
     mean = float((lum * omega).sum(dtype=np.float64) / (4 * math.pi))
@@ -447,8 +448,7 @@ class Split:
     def hot_tree(self, alpha, near=NEAR_LOBES):
         """The clusters of points() in a tree for hot_sum: (node directions, energies, cosine
         of the opening angle, first and last child, index of the first top node, the stack
-        size a walk needs). Leaves are
-        the clusters; each level above groups the one below into cube-grid cells 4x wider,
+        size a walk needs). Leaves are the clusters; each level above groups the one below into cube-grid cells 4x wider,
         the first about near/6 lobe widths across. A node counts as one point (its
         luminance-weighted centre) when r is farther from it than `near` lobe widths and than
         OPENING times its radius, each plus its radius (the error is second order in
