@@ -165,28 +165,29 @@ def read_table(path):
     return np.ascontiguousarray(table, np.float32)
 
 
+def ltc_pair(path):
+    """The two files LTC tables named by `path` are: X.ext means X_1.ext and X_2.ext, and
+    X_1.ext or X_2.ext name their pair."""
+    stem, ext = os.path.splitext(os.fspath(path))
+    stem = stem[:-2] if stem.endswith(("_1", "_2")) else stem
+    return f"{stem}_1{ext}", f"{stem}_2{ext}"
+
+
 def read_ltc_tables(path):
-    """The two LTC tables (N, N, 4) named by `path`: X.ext means X_1.ext and X_2.ext, and
-    X_1.ext or X_2.ext name their pair (.dds, .ktx2 or .exr)."""
-    path = os.fspath(path)
-    stem, ext = os.path.splitext(path)
-    if stem.endswith(("_1", "_2")):
-        stem = stem[:-2]
+    """The two LTC tables (N, N, 4) named by `path` (ltc_pair; .dds, .ktx2 or .exr)."""
+    names = ltc_pair(path)
     tables = []
-    for k in (1, 2):
-        name = f"{stem}_{k}{ext}"
+    for name in names:
         table = read_table(name)
         if table.ndim != 3 or table.shape[0] != table.shape[1] or table.shape[2] < 4 or table.shape[0] < 2:
             raise InputError(f"{name}: an LTC table is N x N with four channels, not "
                              f"{'x'.join(map(str, table.shape))}; write one with `envbake ltc`")
         tables.append(np.ascontiguousarray(table[..., :4]))
     if tables[0].shape != tables[1].shape:
-        raise InputError(f"{stem}_1{ext} and {stem}_2{ext} differ in size")
+        raise InputError(f"{names[0]} and {names[1]} differ in size")
     return tuple(tables)
 
 
 def is_ltc_path(path):
     """Whether `path` names LTC tables (X_1/X_2 files beside it)."""
-    stem, ext = os.path.splitext(os.fspath(path))
-    stem = stem[:-2] if stem.endswith(("_1", "_2")) else stem
-    return all(os.path.exists(f"{stem}_{k}{ext}") for k in (1, 2)) and not os.path.isdir(path)
+    return all(os.path.exists(name) for name in ltc_pair(path)) and not os.path.isdir(path)
