@@ -36,6 +36,8 @@ output_space_option = click.option(
 dds_header_option = click.option(
     "--dds-header", type=click.Choice(["dx10", "legacy"]), default="dx10", show_default=True,
     help="DDS header: DX10, or the pre-DX10 D3DFMT codes where one exists.")
+# envbake.io.formats.CUBE_FORMATS, written out so that --help imports no numpy (a test keeps
+# the two equal)
 CUBE_FORMATS = ["rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"]
 bc6h_quality_option = click.option(
     "--bc6h-quality", type=click.Choice(["veryfast", "fast", "basic", "slow", "veryslow"]),

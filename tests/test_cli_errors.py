@@ -113,6 +113,12 @@ def test_write_error_exits_1_with_one_line(run, tmp_path):
     assert len(lines) == 1 and "lut.dds" in lines[0] and "Traceback" not in r.stderr
 
 
+def test_the_cli_cube_formats_are_the_library_s():
+    from envbake.cli.options import CUBE_FORMATS
+    from envbake.io.formats import CUBE_FORMATS as LIBRARY
+    assert tuple(CUBE_FORMATS) == LIBRARY
+
+
 def test_help_and_version_import_no_numba(tmp_path):
     code = ("import sys\nimport envbake.cli.main as m\n"
             "for args in (['--help'], ['--version'], ['bake', '--help'], ['prefilter', '--help']):\n"
