@@ -10,24 +10,36 @@ texel of direction r stores (SPEC.md)
     +-------------------------------------------------+     h = normalize(r + l)
 
 The weight D(h)(r.l)+ depends only on the angle between r and l, so P is a convolution of
-the sphere with a zonal kernel. We split the environment in two, L = L_res + L_hot:
+the sphere with a zonal kernel. Everything starts from one area resampling of the source
+onto a cube (sphere/resample.py: each texel the mean of the bilinear source over its solid
+angle, 4 x 4 sub-samples or more). Then, per level:
 
-- L_hot: the texels brighter than T = 8x the mean luminance (a sun 30,000x the sky, lamps,
-  windows; in mostly dark scenes T drops to 32x the median, never below a quarter of the
-  mean, see split_hot). Each is a point of
-  energy E_j = L_hot,j omega_j at its direction; per level they are merged into clusters much
-  smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ / C(alpha), is exact up to the
-  cluster size: no fireflies, no blotches, energy kept. It is summed over a tree of cube-grid
-  cells (Split.hot_tree, as Barnes & Hut's): clusters within 4 lobe widths of r one by one,
-  farther cells as single points once r is 6 cell radii away, so thousands of hot texels
-  stay cheap. The lower T, the smaller the residual's contrast and the error of sampling
-  it: on photographed HDRIs with lamps and windows T = 64x the mean left 3-4% (19% in a
-  studio) at r = 0.2.
-- L_res = L min(1, T/Y): the rest, with luminance at most T. Its part is estimated by
+- Level 0 (alpha = 0) is that cube itself, reduced to the level's size: area-exact, with no
+  split, no points and no splats.
+- Wide lobes (r >= 0.4 at the default sizes, Split.mip_points): P summed directly over an
+  energy mip of the whole environment whose texels are at most 1/3 of the lobe across, each
+  texel's energy at its luminance-weighted centre (energy_mips), so a sun stays where it is:
+
+      +-----------------------------------------------+
+      |           sum_j L_j omega_j D(h_j)(r.c_j)+    |
+      |  P(r) = ------------------------------------  |
+      |            sum_j omega_j D(h_j)(r.c_j)+       |
+      +-----------------------------------------------+     c_j the texel's centre of energy
+
+- Narrow lobes (r = 0.2): L = L_res + L_hot on the cube.
+  L_hot: the texels brighter than T = 8x the mean luminance (a sun 30,000x the sky, lamps,
+  windows; in mostly dark scenes T drops to 16x the median, never below 1/20 of the mean,
+  see split_hot). Each is a point of energy E_j = L_hot,j omega_j at its direction, merged
+  per level into clusters much smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ /
+  C(alpha), is exact up to the cluster size: no fireflies, energy kept. It is summed over a
+  tree of cube-grid cells (Split.hot_tree, as Barnes & Hut's): clusters within 2 lobe widths
+  of r one by one, farther cells as single points once r is 5 cell radii away.
+  L_res = L min(1, T/Y): the rest, with luminance at most T. Its part is estimated by
   importance sampling h ~ D(h)(n.h) with Hammersley points and *filtered* importance sampling
-  (Krivanek & Colbert 2008): each sample reads the source pyramid at the level whose texel
-  solid angle matches the sample's, lod = 1/2 log2(omega_s / omega_p) + 1, with
-  omega_s = 1 / (N pdf(l)), pdf(l) = D / 4 (n = v), omega_p = 4 pi / (6 S^2):
+  (Krivanek & Colbert 2008): each sample reads the residual pyramid at the whole level
+  nearest the one whose texel solid angle matches the sample's, lod = 1/2 log2(omega_s /
+  omega_p) - 1/2, with omega_s = 1 / (N pdf(l)), pdf(l) = D / 4 (n = v), omega_p = 4 pi /
+  (6 S^2):
 
       +-----------------------------------------+
       |              sum L_res(l_k) (n.l_k)     |
@@ -50,7 +62,7 @@ from numba import njit, prange
 from .brdf import d_ggx
 from .colour import luminance_weights
 from .roughness import level_roughness
-from ..config import MAX_SIZE, NJIT, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
+from ..config import MAX_SIZE, NJIT, NJIT_FAST, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
 from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_solid_angles,
                                directions_to_face, directions_to_texel, latlong_solid_angles,
@@ -59,17 +71,21 @@ from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_tri
 from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
 HOT_RATIO = 8.0         # texels brighter than this times the mean luminance are points
-MIN_HOT_RATIO = 0.25    # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot),
-MEDIAN_RATIO = 32.0     # but never below MIN_HOT_RATIO x the mean
+MIN_HOT_RATIO = 0.05    # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot),
+MEDIAN_RATIO = 16.0     # but never below MIN_HOT_RATIO x the mean
 MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
-SPLAT_SUBPOINTS = 4     # each hot texel is 4 x 4 points
-DEFAULT_SAMPLES = 128   # per texel of a sampled level (256 halves the error, at 1.5x the time)
+DEFAULT_SAMPLES = 160   # per texel of a sampled level (error ~1/sqrt(samples))
+LEVEL0_SAMPLES = 4      # sub-samples per texel side at least, for an area-exact level 0
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
 MAX_SOURCE_SIZE = 512
-NEAR_LOBES = 4.0        # hot clusters within this many lobe widths of r count one by one
-OPENING = 6.0           # ... beyond that, a tree node is one point once r is OPENING radii away
-DIRECT_BUDGET = 40e6    # texel pairs up to which a level sums a coarse mip instead of sampling
+NEAR_LOBES = 2.0        # hot clusters within this many lobe widths of r count one by one
+OPENING = 5.0           # ... beyond that, a tree node is one point once r is OPENING radii away
+DIRECT_BUDGET = 320e6   # texel pairs up to which a level sums a mip instead of sampling
+FINER_BUDGET = 40e6     # ... and up to which it sums a finer mip than it needs
+MOMENT_SIZE = 128       # finest face of the energy mips that direct levels sum
+SPLIT_SIZE = 256        # face of the cube whose texels are split into residual and hot points
+DIRECT_TEXELS_PER_LOBE = 6.0   # a direct level sums a mip with texels ~1/3 of its lobe width
 
 
 # --------------------------------------------------------------------------- level setup
@@ -108,88 +124,71 @@ def sample_set(alpha, samples, source_size, top_lod):
         lod.append(min(max(0.5 * math.log2(omega_s / omega_p) + LOD_BIAS, 0.0), top_lod))
         dirs.append((2.0 * hz * hx, 2.0 * hz * hy, lz))
         nol.append(lz)
-    return (np.array(dirs, np.float64).reshape(-1, 3), np.array(nol, np.float64),
-            np.array(lod, np.float64))
+    lod = np.round(np.array(lod, np.float64))      # whole levels: one bilinear lookup each
+    return (np.array(dirs, np.float64).reshape(-1, 3), np.array(nol, np.float64), lod)
 
 
 # --------------------------------------------------------------------------- hot texels
 
-def _texel_points(env, index, sub=1):
-    """World directions (len(index) * sub^2, 3) of a sub x sub grid of points inside each
-    texel at flat `index` of an environment (texel-major), and each texel's solid angle."""
-    offsets = (np.arange(sub) + 0.5) / sub
-    shape = env.pixels.shape
-    if env.kind == "latlong":
-        h, w = shape[:2]
-        row, col = np.divmod(index, w)
-        u = (col[:, None, None] + offsets[None, None, :]) / w
-        v = (row[:, None, None] + offsets[None, :, None]) / h
-        phi = (2.0 * u - 1.0) * math.pi
-        theta = v * math.pi
-        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.sin(phi), np.cos(theta),
-                                         -np.sin(theta) * np.cos(phi)), -1)
-        return env.to_world(d.reshape(-1, 3)), latlong_solid_angles(w, h)[row]
-    lattice = getattr(env, "lattice", "gl")
-    n = shape[1]
-    face, rest = np.divmod(index, n * n)
-    row, col = np.divmod(rest, n)
-    lo, hi = texel_cells(n, lattice)
-    sc = lo[col][:, None, None] + (hi - lo)[col][:, None, None] * offsets[None, None, :]
-    tc = lo[row][:, None, None] + (hi - lo)[row][:, None, None] * offsets[None, :, None]
-    b = (FACE_BASIS if lattice == "gl" else EXR_BASIS)[face]
-    d = b[:, None, None, 0] + sc[..., None] * b[:, None, None, 1] + tc[..., None] * b[:, None, None, 2]
-    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    return env.to_world(d.reshape(-1, 3)), cube_solid_angles(n, lattice)[row, col]
-
-
-def split_hot(env, pixels, weights, ratio=HOT_RATIO, max_hot=MAX_HOT, sub=SPLAT_SUBPOINTS):
-    """(residual pixels, hot world directions (M, 3), hot energies (M, 3)) of the texels of
-    `env` (with `pixels` in place of its own): L = L_res + L_hot with L_res = L min(1, T/Y),
+def split_hot(faces, weights, ratio=HOT_RATIO, max_hot=MAX_HOT):
+    """(residual faces, hot world directions (M, 3), hot energies (M, 3)) of a 'gl' cube
+    (6, n, n, 3): L = L_res + L_hot with L_res = L min(1, T/Y),
 
         T = max(MIN_HOT_RATIO mean, min(ratio mean, MEDIAN_RATIO median))
 
     of the luminance (raised to keep at most max_hot texels). The median term bounds the
     residual's contrast in scenes that are mostly dark around bright lights (a studio: mean
     150 x the median), where filtered sampling of the residual would leak the lights into the
-    dark (measured on the studio HDRI of the benchmarks, level r = 0.2: 6.0% mean error with
-    T bounded by 256 x the median and the mean, 1.5% with 32 x the median and a quarter of the
-    mean, for about 1 s more of hot points); elsewhere T is ratio x the mean. Each hot texel
-    is sub x sub points sharing its energy, so that splatting them into a cube of about the
-    same resolution covers texels evenly."""
-    lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
-    omega = env.solid_angles()
+    dark; elsewhere T is ratio x the mean. Each hot texel is one point at its centre
+    carrying its excess energy (L - L_res) omega."""
+    n = faces.shape[1]
+    lum = np.tensordot(faces, weights.astype(np.float32), axes=([-1], [0]))
+    omega = cube_solid_angles(n)
     mean = float((lum * omega).sum(dtype=np.float64) / (4 * math.pi))
     flat = lum.reshape(-1)
     threshold = max(MIN_HOT_RATIO * mean, min(ratio * mean, MEDIAN_RATIO * float(np.median(flat))))
+    none = (faces, np.zeros((0, 3)), np.zeros((0, 3)))
     if threshold <= 0:
-        return pixels, np.zeros((0, 3)), np.zeros((0, 3))
+        return none
     hot = np.flatnonzero(flat > threshold)
     if hot.size > max_hot:
         threshold = float(np.partition(flat[hot], hot.size - max_hot)[hot.size - max_hot])
         hot = np.flatnonzero(flat > threshold)
     if hot.size == 0:
-        return pixels, np.zeros((0, 3)), np.zeros((0, 3))
+        return none
     scale = (threshold / flat[hot]).astype(np.float32)          # L_res / L of the hot texels
-    residual = pixels.reshape(-1, 3).copy()
+    residual = faces.reshape(-1, 3).copy()
     hot_radiance = residual[hot].astype(np.float64) * (1.0 - scale[:, None])
     residual[hot] *= scale[:, None]
-    dirs, texel_omega = _texel_points(env, hot, sub)
-    energy = np.repeat(hot_radiance * (texel_omega / (sub * sub))[:, None], sub * sub, axis=0)
-    return residual.reshape(pixels.shape), dirs, energy
+    texel_omega = np.broadcast_to(omega, (6, n, n)).reshape(-1)[hot]
+    return (residual.reshape(faces.shape), texel_directions(hot, n, "gl"),
+            hot_radiance * texel_omega[:, None])
 
 
-def splat_points(dirs, energy, n, lattice="gl"):
-    """A cube (6, n, n, 3) on `lattice` holding each point's energy over the solid angle of
-    the texel nearest its direction: the radiance that keeps the energy exactly."""
-    out = np.zeros((6, n, n, 3), np.float32)
-    if dirs.shape[0]:
-        face, fx, fy = directions_to_texel(dirs, n, lattice)
-        col = np.clip(np.floor(fx + 0.5).astype(np.int64), 0, n - 1)
-        row = np.clip(np.floor(fy + 0.5).astype(np.int64), 0, n - 1)
-        acc = np.zeros((6, n, n, 3))
-        np.add.at(acc, (face, row, col), energy / cube_solid_angles(n, lattice)[row, col][:, None])
-        out += acc.astype(np.float32)
-    return out
+def energy_mips(faces, weights, sizes):
+    """{m: (directions (3, 6 m^2), (L omega, omega) (4, 6 m^2))} of a 'gl' cube reduced by
+    whole blocks of texels to each face size m of `sizes`: the energy and solid angle of the
+    block, at its luminance-weighted mean direction (its solid-angle-weighted mean where it
+    is black). Summing a lobe over these points keeps a bright texel where it is, whatever
+    the block size: the error is second order in the block's spread."""
+    n = faces.shape[1]
+    omega = np.broadcast_to(cube_solid_angles(n), (6, n, n))[..., None].astype(np.float64)
+    dirs = cube_directions(n).astype(np.float64)
+    energy = faces.astype(np.float64) * omega
+    lum = energy @ weights.astype(np.float64)
+    moments = np.concatenate([energy, omega, dirs * lum[..., None], dirs * omega], axis=-1)
+    out = {}
+    while True:
+        m = moments.shape[1]
+        if m in sizes:
+            block = moments.reshape(-1, 10)
+            lit = np.linalg.norm(block[:, 4:7], axis=1) > 0
+            d = np.where(lit[:, None], block[:, 4:7], block[:, 7:10])
+            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            out[m] = (np.ascontiguousarray(d.T), np.ascontiguousarray(block[:, :4].T))
+        if m == 1 or m % 2 or m <= min(sizes):
+            return out
+        moments = moments.reshape(6, m // 2, 2, m // 2, 2, 10).sum(axis=(2, 4))
 
 
 def reduce_cube(faces, size):
@@ -242,22 +241,27 @@ def tangent_frame(x, y, z):
     return (1.0 + sign * x * x * a, sign * b, -sign * x), (b, sign + y * y * a, -y)
 
 
-@njit(**NJIT)
+@njit(**NJIT_FAST)
 def lobe_sum(rx, ry, rz, dirs, values, alpha):
-    """sum_j values_j D(h_j) (r.w_j)+ over directions w_j, for the four columns of values."""
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    a3 = 0.0
-    for p in range(dirs.shape[0]):
-        c = rx * dirs[p, 0] + ry * dirs[p, 1] + rz * dirs[p, 2]
-        if c > 0.0:
-            w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
-            a0 += values[p, 0] * w
-            a1 += values[p, 1] * w
-            a2 += values[p, 2] * w
-            a3 += values[p, 3] * w
-    return a0, a1, a2, a3
+    """sum_j values_j D(h_j) (r.w_j)+ over directions w_j (dirs (3, N)), for the four rows of
+    values (4, N), each up to the constant factor alpha^2/pi of D: with NoH^2 = (1 + r.w)/2,
+    D(h)(r.w)+ = alpha^2/pi (r.w)+ / (NoH^2 (alpha^2 - 1) + 1)^2."""
+    a2 = alpha * alpha
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    x, y, z = dirs[0], dirs[1], dirs[2]
+    v0, v1, v2, v3 = values[0], values[1], values[2], values[3]
+    for p in range(x.shape[0]):
+        c = max(rx * x[p] + ry * y[p] + rz * z[p], 0.0)
+        f = 0.5 * (1.0 + c) * (a2 - 1.0) + 1.0
+        w = c / (f * f)
+        s0 += v0[p] * w
+        s1 += v1[p] * w
+        s2 += v2[p] * w
+        s3 += v3[p] * w
+    return s0, s1, s2, s3
 
 
 @njit(**NJIT)
@@ -333,27 +337,17 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
     return out
 
 
-@njit(**NJIT)
-def _direct_value(rx, ry, rz, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last,
-                  top, stack, alpha):
-    """P(r) summed over source points, sum L_j omega_j w / sum omega_j w with
-    w = D(h)(r.w_j)+ (src_energy columns: L omega, omega), plus the hot points (hot_sum)."""
-    a0, a1, a2, wsum = lobe_sum(rx, ry, rz, src_dirs, src_energy, alpha)
-    h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack,
-                         alpha)
-    return a0 / wsum + h0, a1 / wsum + h1, a2 / wsum + h2
-
-
 @njit(**NJIT_PARALLEL)
-def _direct_at(dirs, src_dirs, src_energy, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
-               stack_size, alpha):
-    """_direct_value at each of `dirs` (K, 3)."""
+def _direct_at(dirs, src_dirs, src_energy, alpha):
+    """P(r) at each of `dirs` (K, 3) summed over source points (src_dirs (3, N)): sum L_j
+    omega_j w_j / sum omega_j w_j with w_j = D(h_j)(r.w_j)+ (src_energy rows: L omega,
+    omega)."""
     out = np.empty((dirs.shape[0], 3))
     for k in prange(dirs.shape[0]):
-        stack = np.empty(stack_size, np.int64)
-        out[k, 0], out[k, 1], out[k, 2] = _direct_value(
-            dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy, n_dirs, n_energy, n_cos_open,
-            n_first, n_last, top, stack, alpha)
+        a0, a1, a2, wsum = lobe_sum(dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy, alpha)
+        out[k, 0] = a0 / wsum
+        out[k, 1] = a1 / wsum
+        out[k, 2] = a2 / wsum
     return out
 
 
@@ -364,8 +358,10 @@ def lobe_width(alpha):
 
 
 def direct_source_size(alpha):
-    """Face size of the mip whose texels are at most 1/6 of the lobe across (2/m radians)."""
-    return 2 ** math.ceil(math.log2(12.0 / lobe_width(alpha)))
+    """Face size m of the coarsest mip whose texels (2/m radians) are at most 1/3 of the lobe
+    width across: with each texel's energy at its luminance-weighted centre (energy_mips),
+    levels r >= 0.4 measured within 0.12% of the brute force on the 18 photographed HDRIs."""
+    return 2 ** math.ceil(math.log2(DIRECT_TEXELS_PER_LOBE / lobe_width(alpha)))
 
 
 # --------------------------------------------------------------------------- orchestration
@@ -407,37 +403,32 @@ def default_source_size(env):
 
 @dataclass
 class Split:
-    """An environment split for prefiltering: the residual (luminance at most the hot
-    threshold) as a 'gl' cube pyramid in the world frame, and the hot texels as points."""
-    pyramid: list            # [(6, m, m, 3), ...] from source_size down to 1
+    """An environment prepared for prefiltering. `full` is the environment area-resampled
+    onto a 'gl' cube in the world frame (level 0 is this cube, reduced); from it, the
+    residual (luminance at most the hot threshold) as a cube pyramid for the sampled levels,
+    the hot texels as points, and energy mips of the whole environment for the direct
+    levels."""
+    pyramid: list            # [(6, m, m, 3), ...] of the residual, from source_size down to 1
     hot_dirs: np.ndarray     # (M, 3) world directions
     hot_energy: np.ndarray   # (M, 3) radiance x solid angle
     weights: np.ndarray      # luminance weights of the colour space
+    full: np.ndarray = None  # (6, n, n, 3) the whole environment on the 'gl' lattice
+    source: Source = None    # what `full` was resampled from (for other lattices)
+    _mips: dict = None
 
-    def level0(self, big_cube, size, lattice):
-        """Level 0 (the environment itself) on `lattice`: the residual area-resampled, the hot
-        points splatted with their exact energy."""
+    def level0(self, size, lattice="gl"):
+        """Level 0 (alpha = 0, the environment itself) of face `size` on `lattice`, area-
+        resampled from the whole source: the hot/residual split plays no part in it."""
         if lattice == "gl":
-            return reduce_cube(big_cube + splat_points(self.hot_dirs, self.hot_energy, big_cube.shape[1]),
-                               size)
-        return (to_cube(Source("cube", big_cube), size, lattice)
-                + splat_points(self.hot_dirs, self.hot_energy, size, lattice))
+            return reduce_cube(self.full, size)
+        return to_cube(self.source, size, lattice, min_samples=LEVEL0_SAMPLES)
 
     def mip_points(self, m):
-        """The residual's m x m mip as points: directions (6 m^2, 3) and (L omega, omega)."""
-        mip = self.pyramid[int(math.log2(self.pyramid[0].shape[1] // m))]
-        omega = np.broadcast_to(cube_solid_angles(m), (6, m, m)).reshape(-1, 1)
-        return (cube_directions(m).reshape(-1, 3),
-                np.concatenate([mip.reshape(-1, 3) * omega, omega], axis=1))
-
-    def definition(self, dirs, alpha):
-        """P(r) at world directions `dirs` (K, 3) by brute force: the residual's mip whose
-        texels are at most 1/6 of the lobe across (or the finest there is), plus the hot points;
-        what `envbake check` compares bakes with."""
-        m = min(direct_source_size(alpha), self.pyramid[0].shape[1])
-        src_dirs, src = self.mip_points(m)
-        return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, src,
-                          *self.hot_tree(alpha, near=math.inf), alpha)
+        """The whole environment's m x m energy mip as points (energy_mips)."""
+        if self._mips is None or m not in self._mips:
+            faces = reduce_cube(self.full, max(m, min(MOMENT_SIZE, self.full.shape[1])))
+            self._mips = energy_mips(faces, self.weights, [1 << k for k in range(13)])
+        return self._mips[m]
 
     def points(self, alpha):
         """Hot points merged into clusters much smaller than the lobe (alpha/8 across),
@@ -448,46 +439,60 @@ class Split:
     def hot_tree(self, alpha, near=NEAR_LOBES):
         """The clusters of points() in a tree for hot_sum: (node directions, energies, cosine
         of the opening angle, first and last child, index of the first top node, the stack
-        size a walk needs). Leaves are the clusters; each level above groups the one below into cube-grid cells 4x wider,
-        the first about near/6 lobe widths across. A node counts as one point (its
-        luminance-weighted centre) when r is farther from it than `near` lobe widths and than
-        OPENING times its radius, each plus its radius (the error is second order in
-        radius/distance and falls on the far nodes' small part); nearer, its children count.
-        near = inf: every cluster one by one (the brute force of `envbake check`)."""
+        size a walk needs). Leaves are the clusters; each level above groups the one below into
+        cube-grid cells 4x wider, the first about near/6 lobe widths across. A node counts as
+        one point (its luminance-weighted centre) when r is farther from it than `near` lobe
+        widths and than OPENING times its radius, each plus its radius (the error is second
+        order in radius/distance and falls on the far nodes' small part); nearer, its children
+        count. near = inf: every cluster one by one."""
         dirs, energy = self.points(alpha)
-        count = len(dirs)
-        levels = [[dirs, energy, np.zeros(count), np.full(count, -1), np.full(count, -1)]]
-        if len(dirs) and math.isfinite(near):
-            cell = near * lobe_width(alpha) / 6.0
-            offset = 0
-            while len(levels[-1][0]) > 6 and cell < 4.0:
-                child = levels[-1]
-                d, e, inverse = _group(child[0], child[1], self.weights, grid_for(cell))
-                cell *= 4.0
-                if len(d) == len(child[0]):          # nothing merged at this width: wider
-                    continue
-                order = np.argsort(inverse, kind="stable")     # children contiguous per parent
-                child[:] = [a[order] for a in child]
-                inverse = inverse[order]
-                counts = np.bincount(inverse, minlength=len(d))
-                last = np.cumsum(counts) + offset
-                radius = np.zeros(len(d))
-                angle = np.arccos(np.clip(np.sum(child[0] * d[inverse], 1), -1.0, 1.0))
-                np.maximum.at(radius, inverse, angle + child[2])
-                offset += len(child[0])
-                levels.append([d, e, radius, last - counts, last])
-        n_dirs, n_energy, radius, first, last = (np.concatenate(column) for column in zip(*levels))
-        opening = np.maximum(near * lobe_width(alpha), OPENING * radius) + radius
-        cos_open = np.where(opening >= math.pi, -2.0, np.cos(np.minimum(opening, math.pi)))
-        children = int(max(1, (last - first).max(initial=0)))
-        return (np.ascontiguousarray(n_dirs), np.ascontiguousarray(n_energy), cos_open,
-                first.astype(np.int64), last.astype(np.int64), len(n_dirs) - len(levels[-1][0]),
-                len(levels) * children + 1)
+        return point_tree(dirs, energy, self.weights, alpha, near)
+
+
+def no_points():
+    """An empty tree for hot_sum."""
+    z = np.zeros((0, 3))
+    return z, z.copy(), np.zeros(0), np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 1
+
+
+def point_tree(dirs, energy, weights, alpha, near=NEAR_LOBES):
+    """Split.hot_tree of points (dirs, energy)."""
+    count = len(dirs)
+    if count == 0:
+        return no_points()
+    levels = [[dirs, energy, np.zeros(count), np.full(count, -1), np.full(count, -1)]]
+    if math.isfinite(near):
+        cell = near * lobe_width(alpha) / 6.0
+        offset = 0
+        while len(levels[-1][0]) > 6 and cell < 4.0:
+            child = levels[-1]
+            d, e, inverse = _group(child[0], child[1], weights, grid_for(cell))
+            cell *= 4.0
+            if len(d) == len(child[0]):          # nothing merged at this width: wider
+                continue
+            order = np.argsort(inverse, kind="stable")     # children contiguous per parent
+            child[:] = [a[order] for a in child]
+            inverse = inverse[order]
+            counts = np.bincount(inverse, minlength=len(d))
+            last = np.cumsum(counts) + offset
+            radius = np.zeros(len(d))
+            angle = np.arccos(np.clip(np.sum(child[0] * d[inverse], 1), -1.0, 1.0))
+            np.maximum.at(radius, inverse, angle + child[2])
+            offset += len(child[0])
+            levels.append([d, e, radius, last - counts, last])
+    n_dirs, n_energy, radius, first, last = (np.concatenate(column) for column in zip(*levels))
+    opening = np.maximum(near * lobe_width(alpha), OPENING * radius) + radius
+    cos_open = np.where(opening >= math.pi, -2.0, np.cos(np.minimum(opening, math.pi)))
+    children = int(max(1, (last - first).max(initial=0)))
+    return (np.ascontiguousarray(n_dirs), np.ascontiguousarray(n_energy), cos_open,
+            first.astype(np.int64), last.astype(np.int64), len(n_dirs) - len(levels[-1][0]),
+            len(levels) * children + 1)
 
 
 def split_environment(env, size, source_size, clamp=None):
-    """(Split, the residual cube at max(size, source_size)): one reprojection of the residual
-    at the larger of the two sizes, whose bright spots are the hot points."""
+    """The Split of `env` for a chain of face `size` sampling a residual of `source_size`:
+    one area resampling of the whole environment onto a cube of the larger of the two (and of
+    MOMENT_SIZE), split at SPLIT_SIZE (or source_size) into the residual and the hot texels."""
     weights = luminance_weights(env.colour_space)
     pixels = env.pixels
     if clamp is not None:
@@ -495,12 +500,12 @@ def split_environment(env, size, source_size, clamp=None):
             raise UsageError(f"--clamp {clamp} must be a positive luminance")
         lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
         pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
-    residual, hot_dirs, hot_energy = split_hot(env, pixels, weights)
-    big = max(size, source_size)
-    residual_cube = to_cube(Source(env.kind, residual, env.lattice, env.frame), big, max_density=1)
-    del residual
-    pyramid = cube_pyramid(reduce_cube(residual_cube, source_size))
-    return Split(pyramid, hot_dirs, hot_energy, weights), residual_cube
+    source = Source(env.kind, pixels, env.lattice, env.frame)
+    full = to_cube(source, max(size, source_size, MOMENT_SIZE), min_samples=LEVEL0_SAMPLES)
+    residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, max(source_size, SPLIT_SIZE)),
+                                               weights)
+    pyramid = cube_pyramid(reduce_cube(residual, source_size))
+    return Split(pyramid, hot_dirs, hot_energy, weights, full, source)
 
 
 def check_prefilter_options(env, size, levels, samples, source_size):
@@ -517,20 +522,21 @@ def check_prefilter_options(env, size, levels, samples, source_size):
 
 
 def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress=None, level=0):
-    """One level of face n at alpha: direct sums over a coarse mip for wide lobes, filtered
-    importance sampling of the pyramid for narrow ones, the hot points exactly."""
-    tree = split.hot_tree(alpha)
+    """One level of face n at alpha: direct sums over an energy mip of the whole environment
+    for wide lobes, filtered importance sampling of the residual pyramid plus the hot points
+    for narrow ones."""
     code = lattice_code(lattice)
     direct, m = level_method(n, alpha, source_size)
     if direct:
-        src_dirs, src = split.mip_points(m)
+        src_dirs, src = split.mip_points(direct_mip_size(n, m, split.full.shape[1]))
     else:
         s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size, float(len(split.pyramid) - 1))
+        tree = split.hot_tree(alpha)
     faces = []
     for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
         if direct:
             dirs = texel_directions(np.arange(face * n * n, (face + 1) * n * n), n, lattice)
-            faces.append(_direct_at(dirs, src_dirs, src, *tree, alpha).astype(np.float32)
+            faces.append(_direct_at(dirs, src_dirs, src, alpha).astype(np.float32)
                          .reshape(1, n, n, 3))
         else:
             faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
@@ -538,6 +544,15 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
         if progress:
             progress(level, face + 1, 6)
     return np.concatenate(faces)
+
+
+def direct_mip_size(n, m, finest):
+    """The finest energy mip (at least m, at most `finest` and MOMENT_SIZE) a direct level of
+    face n can sum within DIRECT_BUDGET."""
+    top = min(finest, MOMENT_SIZE)
+    while 2 * m <= top and 6 * n * n * 3 * (2 * m) ** 2 <= FINER_BUDGET:
+        m *= 2
+    return min(m, top)
 
 
 def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, source_size=None,
@@ -548,9 +563,8 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
     of work."""
     levels, samples, source_size = check_prefilter_options(env, size, levels, samples, source_size)
     lattice_code(lattice)
-    split, residual_cube = split_environment(env, size, source_size, clamp)
-    chain = [split.level0(residual_cube, size, lattice)]
-    del residual_cube
+    split = split_environment(env, size, source_size, clamp)
+    chain = [split.level0(size, lattice)]
     if progress:
         progress(0, 6, 6)
     if levels == 1:

@@ -53,6 +53,75 @@ def sample_latlong(img, x, y, z):
 
 
 @njit(**NJIT)
+def _latlong_level(flat, offsets, widths, h, level, u, v):
+    """Bilinear lookup of level `level` of a phi pyramid (phi_pyramid) at latlong (u, v)."""
+    w = widths[level]
+    fx = u * w - 0.5
+    fy = min(max(v * h - 0.5, 0.0), h - 1.0)
+    x0 = math.floor(fx)
+    ax = fx - x0
+    y0 = min(int(fy), h - 2) if h > 1 else 0
+    ay = fy - y0 if h > 1 else 0.0
+    x0 = int(x0)
+    if x0 < 0:
+        x0 += w
+    elif x0 >= w:
+        x0 -= w
+    x1 = x0 + 1 if x0 + 1 < w else 0
+    y1 = min(y0 + 1, h - 1)
+    base = offsets[level]
+    i00 = base + (y0 * w + x0) * 3
+    i10 = base + (y0 * w + x1) * 3
+    i01 = base + (y1 * w + x0) * 3
+    i11 = base + (y1 * w + x1) * 3
+    w00 = (1.0 - ax) * (1.0 - ay)
+    w10 = ax * (1.0 - ay)
+    w01 = (1.0 - ax) * ay
+    w11 = ax * ay
+    return (flat[i00] * w00 + flat[i10] * w10 + flat[i01] * w01 + flat[i11] * w11,
+            flat[i00 + 1] * w00 + flat[i10 + 1] * w10 + flat[i01 + 1] * w01 + flat[i11 + 1] * w11,
+            flat[i00 + 2] * w00 + flat[i10 + 2] * w10 + flat[i01 + 2] * w01 + flat[i11 + 2] * w11)
+
+
+@njit(**NJIT)
+def sample_latlong_footprint(flat, offsets, widths, h, spacing, x, y, z):
+    """A latlong lookup for a sample that stands for `spacing` radians of the sphere: towards
+    the poles a latlong row's texels narrow as sin(theta), so the sample reads the level of
+    the phi pyramid whose texels are about `spacing` wide (trilinear between two levels),
+    where a plain bilinear lookup would skip texels. Near the equator it is bilinear."""
+    u, v = direction_to_latlong(x, y, z)
+    sin_theta = math.sqrt(max(0.0, 1.0 - min(1.0, y * y)))
+    texel = 2.0 * math.pi / widths[0] * max(sin_theta, 1e-9)
+    if spacing <= texel:
+        return _latlong_level(flat, offsets, widths, h, 0, u, v)
+    top = widths.shape[0] - 1
+    lod = min(max(math.log2(max(spacing / texel, 1.0)), 0.0), float(top))
+    m0 = int(lod)
+    t = lod - m0
+    r, g, b = _latlong_level(flat, offsets, widths, h, m0, u, v)
+    if t > 0.0 and m0 < top:
+        r1, g1, b1 = _latlong_level(flat, offsets, widths, h, m0 + 1, u, v)
+        r += (r1 - r) * t
+        g += (g1 - g) * t
+        b += (b1 - b) * t
+    return r, g, b
+
+
+def phi_pyramid(img):
+    """A latlong (H, W, 3) and its halvings in width only (each texel the mean of two
+    neighbours in its row, which have the same solid angle: energy is kept), down to an odd
+    width or 4 texels: (flat float32, offsets, widths, H) for sample_latlong_footprint."""
+    levels = [np.ascontiguousarray(img, np.float32)]
+    while levels[-1].shape[1] % 2 == 0 and levels[-1].shape[1] > 4:
+        a = levels[-1]
+        levels.append(np.ascontiguousarray(0.5 * (a[:, 0::2] + a[:, 1::2]), np.float32))
+    widths = np.array([lv.shape[1] for lv in levels], np.int64)
+    sizes = np.array([lv.size for lv in levels], np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    return np.concatenate([lv.reshape(-1) for lv in levels]), offsets, widths, img.shape[0]
+
+
+@njit(**NJIT)
 def sample_cube_face(pyr, offsets, sizes, level, face, sc, tc):
     """Bilinear lookup of level `level` of a flat padded cube pyramid at face coordinates."""
     n = sizes[level]
@@ -226,13 +295,16 @@ def _frame(src):
 
 
 @njit(**NJIT)
-def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, x, y, z):
-    """The source's radiance towards world direction (x, y, z): read at frame^T (x, y, z)."""
+def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, spacing, x, y, z):
+    """The source's radiance towards world direction (x, y, z), read at frame^T (x, y, z) by
+    a sample standing for `spacing` radians. `latlong` is a phi pyramid (flat, offsets,
+    widths, height)."""
     sx = frame[0, 0] * x + frame[1, 0] * y + frame[2, 0] * z
     sy = frame[0, 1] * x + frame[1, 1] * y + frame[2, 1] * z
     sz = frame[0, 2] * x + frame[1, 2] * y + frame[2, 2] * z
     if mode == LATLONG:
-        return sample_latlong(latlong, sx, sy, sz)
+        return sample_latlong_footprint(latlong[0], latlong[1], latlong[2], latlong[3], spacing,
+                                        sx, sy, sz)
     if mode == CUBE_GL:
         return sample_cube(pyr, offsets, sizes, 0, sx, sy, sz)
     return sample_exr_cube(faces, sx, sy, sz)
@@ -240,7 +312,7 @@ def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, x, y, z):
 
 @njit(**NJIT_PARALLEL)
 def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_mode, width,
-              height, k, max_density):
+              height, k):
     nfaces = 1 if dst_mode == LATLONG else 6
     lattice = GL if dst_mode == CUBE_GL else EXR
     out = np.empty((nfaces, height, width, 3), np.float32)
@@ -259,17 +331,17 @@ def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_
             if dst_mode != LATLONG:
                 a0, a1 = texel_cell(lattice, i, width)
             if src_mode == LATLONG and k > 1:
-                # latlong texels narrow by sin(theta) towards the poles: sample more densely
-                # there so a small bright texel near a pole is not missed or hit twice
+                # latlong texels narrow by sin(theta) towards the poles: twice as many
+                # sub-samples a side within 17 degrees of them (nearer, where that is not
+                # enough, the phi pyramid filters each lookup)
                 if dst_mode != LATLONG:
                     x, y, z = texel_direction(lattice, face, i, j, width)
                 else:
                     x, y, z = latlong_direction((i + 0.5) / width, (j + 0.5) / height)
                 wy = frame[1, 0] * x + frame[1, 1] * y + frame[1, 2] * z      # the file's y
                 sin_theta = math.sqrt(max(0.0, 1.0 - wy * wy))
-                dense = min(int(math.ceil(k / max(sin_theta, 1.0 / k))), max_density * k)
-                ka = dense
-                kb = dense if dst_mode != LATLONG else k
+                ka = 2 * k if sin_theta < 0.3 else k
+                kb = ka if dst_mode != LATLONG else k
             for b in range(kb):
                 for a in range(ka):
                     if dst_mode != LATLONG:
@@ -278,13 +350,16 @@ def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_
                         x, y, z = cell_direction(lattice, face, sc, tc)
                         q = 1.0 + sc * sc + tc * tc
                         w = 1.0 / (q * math.sqrt(q))       # d(omega)/d(area) on the face
+                        # the sub-sample's share of the texel, as an angle
+                        spacing = math.sqrt((a1 - a0) * (b1 - b0) * w / (ka * kb))
                     else:
                         u = (i + (a + 0.5) / ka) / width
                         v = (j + (b + 0.5) / kb) / height
                         x, y, z = latlong_direction(u, v)
                         w = math.sin(v * math.pi)
+                        spacing = math.pi / height / kb
                     r, g, bl = sample_source(src_mode, src_latlong, pyr, offsets, sizes,
-                                             src_faces, frame, x, y, z)
+                                             src_faces, frame, spacing, x, y, z)
                     acc0 += w * r
                     acc1 += w * g
                     acc2 += w * bl
@@ -314,7 +389,7 @@ def cube_pyramid(faces, min_size=1):
     return levels
 
 
-_EMPTY_IMAGE = np.zeros((1, 1, 3), np.float32)
+_EMPTY_LATLONG = phi_pyramid(np.zeros((1, 2, 3), np.float32))
 _EMPTY_FACES = np.zeros((6, 1, 1, 3), np.float32)
 _EMPTY_PYR = (np.zeros(1, np.float32), np.zeros(1, np.int64), np.zeros(1, np.int64))
 
@@ -372,26 +447,26 @@ def _source_args(env):
     frame = _frame(env)
     if env.kind == "latlong":
         img = np.ascontiguousarray(env.pixels, np.float32)
-        return (LATLONG, img, *_EMPTY_PYR, _EMPTY_FACES, frame,
+        return (LATLONG, phi_pyramid(img), *_EMPTY_PYR, _EMPTY_FACES, frame,
                 _texel_angle("latlong", "", img.shape[1]))
     n = env.pixels.shape[1]
     if getattr(env, "lattice", "gl") == "exr":
-        return (CUBE_EXR, _EMPTY_IMAGE, *_EMPTY_PYR, np.ascontiguousarray(env.pixels, np.float32),
+        return (CUBE_EXR, _EMPTY_LATLONG, *_EMPTY_PYR, np.ascontiguousarray(env.pixels, np.float32),
                 frame, _texel_angle("cube", "exr", n))
     pyr, offsets, sizes = pad_pyramid([env.pixels])
-    return CUBE_GL, _EMPTY_IMAGE, pyr, offsets, sizes, _EMPTY_FACES, frame, _texel_angle("cube", "gl", n)
+    return CUBE_GL, _EMPTY_LATLONG, pyr, offsets, sizes, _EMPTY_FACES, frame, _texel_angle("cube", "gl", n)
 
 
-def to_cube(env, size, lattice="gl", max_density=4):
+def to_cube(env, size, lattice="gl", min_samples=1):
     """Reproject an environment (latlong or cube, any lattice and frame) to world-frame cube
-    faces (6, size, size, 3) on `lattice`. max_density: how many times denser than elsewhere
-    a latlong is sampled near its poles (where its texels narrow); 1 is cheapest, for sources
-    without small bright spots."""
+    faces (6, size, size, 3) on `lattice`. min_samples: sub-samples per texel side at least, so that
+    each texel averages the bilinear source over its area even where the output is finer
+    than the source (3: within ~0.05% of the exact average on photographed HDRIs)."""
     dst_angle = _texel_angle("cube", lattice, size)
     *args, src_angle = _source_args(_reduced(env, dst_angle))
-    k = _supersampling(src_angle, dst_angle)
+    k = max(min_samples, _supersampling(src_angle, dst_angle))
     dst = CUBE_GL if lattice_code(lattice) == GL else CUBE_EXR
-    return _resample(*args, dst, size, size, k, max_density)
+    return _resample(*args, dst, size, size, k)
 
 
 def from_openexr_latlong(img):
@@ -418,4 +493,4 @@ def to_latlong(env, width):
     dst_angle = 2 * math.pi / width
     *args, src_angle = _source_args(_reduced(env, dst_angle))
     k = _supersampling(src_angle, dst_angle)
-    return _resample(*args, LATLONG, width, width // 2, k, 4)[0]
+    return _resample(*args, LATLONG, width, width // 2, k)[0]
