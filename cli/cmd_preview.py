@@ -38,7 +38,7 @@ def command(source, output, exposure, width, area_light, environment):
     target = output_path(output, [source] if source else [],
                          fixed=f"{input_stem(name)}_preview.png")
     if area_light or is_ltc_path(source):
-        from envbake.pipeline.area_preview import area_preview_image
+        from envbake.render.area_preview import area_preview_image
         if source is None:
             import envbake
             tables, shown = envbake.ltc_tables(64), "envbake.ltc_tables()"
@@ -46,7 +46,7 @@ def command(source, output, exposure, width, area_light, environment):
             tables, shown = read_ltc_tables(_ltc_of(source)), source
         image = area_preview_image(tables, width or 768, exposure, shown)
     else:
-        from envbake.pipeline.preview import bake_in_memory, load_bake, preview_image
+        from envbake.render.preview import bake_in_memory, load_bake, preview_image
         if os.path.isdir(source) or source.lower().endswith(".json"):
             data = load_bake(source)
         else:

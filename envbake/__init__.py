@@ -17,7 +17,7 @@ _LAZY = {
     "brdf_lut": ("api", "brdf_lut"),
     "bake": ("api", "bake"),
     "check": ("api", "check"),
-    "CheckResult": ("pipeline.check", "CheckResult"),
+    "CheckResult": ("audit.check", "CheckResult"),
     "set_threads": ("api", "set_threads"),
     "frame_matrix": ("sphere.frames", "frame_matrix"),
     "ltc_tables": ("api", "ltc_tables"),

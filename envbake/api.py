@@ -10,8 +10,8 @@
     envbake.bake("sky.exr", "out/")                # every file and manifest.json
     result = envbake.check("out/", "sky.exr")      # CheckResult: errors per level, verdict
 
-The work is done in pipeline/ (reading, the jobs, writing, bake); this module only gathers the
-public names.
+The work is done in pipeline/ (reading, the jobs, writing, bake), audit/ (check) and
+render/ (previews); this module only gathers the public names.
 """
 import os
 
@@ -35,6 +35,6 @@ def bake(inputs, out_dir, **options):
 
 def check(bake, source, **options):
     """A bake folder or file against the definitions evaluated on `source`: a CheckResult
-    (pipeline/check.py) with the figures per level, the conventions found and the verdict."""
-    from .pipeline.check import check as check_bake
+    (audit/check.py) with the figures per level, the conventions found and the verdict."""
+    from .audit.check import check as check_bake
     return check_bake(bake, source, **options)

@@ -13,7 +13,7 @@ from envbake.errors import InputError
 from envbake.pipeline.inputs import load_environment
 from envbake.pipeline.inspect import inspect_file
 from envbake.pipeline.jobs import SHCoefficients
-from envbake.pipeline.preview import load_bake
+from envbake.render.preview import load_bake
 
 from fuzz_corpus import mutants, write_corpus
 

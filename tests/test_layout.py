@@ -13,7 +13,9 @@ ALLOWED = {
     "io": set(),
     "environment": {"sphere", "lighting"},
     "pipeline": {"sphere", "lighting", "io", "environment"},
-    "api": {"pipeline", "environment"},
+    "audit": {"sphere", "lighting", "io", "pipeline"},
+    "render": {"sphere", "lighting", "io", "pipeline"},
+    "api": {"pipeline", "audit", "render", "environment"},
 }
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from envbake.io.dds import read_dds
 from envbake.io.ktx2 import read_ktx2
-from envbake.pipeline.preview import _lut_lookup
+from envbake.render.preview import _lut_lookup
 from envbake.sphere.resample import pad_pyramid, sample_cube_trilinear
 
 from conftest import DATA, invoke

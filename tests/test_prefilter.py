@@ -88,7 +88,7 @@ def _dark_room(width=256):
 def test_a_dark_room_with_bright_panels_against_brute_force():
     """Mostly dark scenes (mean 100s of times the median) keep the sampled levels within 3%:
     the hot threshold falls towards the mean there. Error as `envbake check` measures it."""
-    from envbake.pipeline.measure import relative_errors
+    from envbake.audit.measure import relative_errors
     img = _dark_room()
     env = Environment("latlong", img)
     chain = prefilter_environment(env, size=64, levels=4)
@@ -106,7 +106,7 @@ def test_a_photographed_studio_against_brute_force(tmp_path_factory):
     the sampled softboxes (bounded by 256 x the median: 2.4%; now 0.9%)."""
     import envbake
     from clients import real_hdri
-    from envbake.pipeline.measure import relative_errors
+    from envbake.audit.measure import relative_errors
     env = envbake.load_environment(real_hdri(tmp_path_factory, "studio"))
     chain = prefilter_environment(env, size=64, levels=6)
     r = roughness_of_levels(6)[1]

@@ -3,7 +3,7 @@ import pytest
 
 from envbake.sphere import geometry as g
 from envbake.sphere.environment import Environment
-from envbake.pipeline.preview import (DIELECTRIC_F0, GOLD_F0, bake_in_memory, render_spheres,
+from envbake.render.preview import (DIELECTRIC_F0, GOLD_F0, bake_in_memory, render_spheres,
                              sphere_layout)
 
 from conftest import DATA, direction_coded
@@ -25,7 +25,7 @@ def _pixels_on_sphere(lay, row, col, count=40, seed=0):
 
 
 def _lut_at(lut, NoV, roughness):
-    from envbake.pipeline.preview import _lut_lookup
+    from envbake.render.preview import _lut_lookup
     return _lut_lookup(lut, NoV, roughness)
 
 
@@ -85,7 +85,7 @@ def test_sphere_layout():
 
 
 def test_area_light_preview_shows_the_light_and_its_reflection(run, tmp_path, ltc64):
-    from envbake.pipeline.area_preview import render
+    from envbake.render.area_preview import render
     from envbake.pipeline.outputs import write_ltc
     write_ltc(tmp_path / "ltc.exr", ltc64)
     out = tmp_path / "area.png"

@@ -1,2 +1,2 @@
 """What a command does: read environments, run the jobs, write outputs; `bake` (everything
-and its manifest) and `preview` on top."""
+and its manifest)."""

@@ -24,7 +24,7 @@ from numba import njit, prange
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import InputError
 from ..lighting.harmonics import normalisation, sh_eval
-from .inputs import read_cube_levels, read_table
+from ..pipeline.inputs import read_cube_levels, read_table
 from ..sphere.resample import (Source, bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_cube,
                                to_latlong)
 
@@ -101,7 +101,7 @@ def load_bake(path):
 
 def bake_in_memory(env):
     """BakeData of an environment with the default settings, without writing files."""
-    from .jobs import brdf_lut, prefilter, sh
+    from ..pipeline.jobs import brdf_lut, prefilter, sh
     from ..lighting.specular import DEFAULT_SAMPLES
     c = sh(env)
     chain = prefilter(env)

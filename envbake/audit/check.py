@@ -5,11 +5,10 @@ Per texel the error is relative, on luminance (measure.py); each level reports t
 the 99th percentile, and passes when the mean is within the tolerance. The LUT, whose
 values are fractions of F0 in [0, 1], reports the absolute error instead.
 
-References, all in the world frame of the source with the frame options given:
-- specular level 0: the source area-resampled onto the file's lattice, hot texels splatted
-  with their exact energy; level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over
-  the source, its residual on a mip with texels 1/6 of the lobe across and its hot texels as
-  points (lighting/specular.py, Split.definition);
+References, all in the world frame of the source with the frame options given, none of them
+made with the baker's split, points, trees or samples (reference.py):
+- specular level 0: the source area-resampled onto the file's lattice (8 x 8 sub-samples a
+  texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
 - irradiance: E/pi by direct clamped-cosine convolution of the source (harmonics.irradiance_at);
 - SH: the projection of the source; both rows compared through the irradiance they evaluate
   to at 6 x 16 x 16 directions, `radiance` as (A_l/pi) L_lm and `irradiance` as stored against
@@ -31,13 +30,12 @@ from ..io import images, sh_json
 from ..lighting.colour import luminance_weights
 from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
-from ..lighting.specular import split_environment
 from ..lighting.roughness import level_roughness
 from ..sphere.geometry import cube_directions, texel_directions
-from . import detection
+from . import detection, reference
 from .measure import relative_errors, sample_texels, summarise
-from .baking import file_sha256
-from .inputs import (GPU_CONTAINERS, extension, load_environment, read_cube_levels, read_raw,
+from ..pipeline.baking import file_sha256
+from ..pipeline.inputs import (GPU_CONTAINERS, extension, load_environment, read_cube_levels, read_raw,
                      read_table)
 
 KINDS = ("specular", "irradiance", "sh", "lut")
@@ -45,7 +43,6 @@ MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh"
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 LUT_REFERENCE_SAMPLES = 8192
-MAX_CHECK_SOURCE = 256           # finest residual mip the brute force sums (texels ~0.5 degree)
 
 
 @dataclass
@@ -206,28 +203,24 @@ def read_lut(path):
 # --------------------------------------------------------------------------- the figures
 
 class Reference:
-    """The source, prepared once for every file of a bake: the hot/residual split for the
-    specular definition (built on first use, again for a larger level 0), the irradiance
+    """The source, prepared once for every file of a bake: its texels as points for the
+    specular definition (reference.py), level 0 per face size and lattice, the irradiance
     convolution, the SH projection."""
 
     def __init__(self, env):
         self.env = env
         self.weights = luminance_weights(env.colour_space)
-        self._split = None                # (Split, residual cube, its face size)
-
-    def _ensure(self, size):
-        if self._split is None or self._split[2] < size:
-            split, residual_cube = split_environment(self.env, size, MAX_CHECK_SOURCE)
-            self._split = (split, residual_cube, residual_cube.shape[1])
-        return self._split
+        self._texels = reference.SourceTexels(env)
+        self._level0 = {}
 
     def level0_cube(self, n, lattice):
         """Specular level 0 of face n on `lattice` (6, n, n, 3)."""
-        split, residual_cube, _ = self._ensure(n)
-        return split.level0(residual_cube, n, lattice)
+        if (n, lattice) not in self._level0:
+            self._level0[n, lattice] = reference.level0(self.env, n, lattice)
+        return self._level0[n, lattice]
 
     def specular(self, dirs, alpha):
-        return self._ensure(1)[0].definition(dirs, alpha)
+        return reference.specular(self._texels, dirs, alpha)
 
     def irradiance(self, dirs, sh=None):
         """E/pi at `dirs`: exact, or with sh = (bands, window) band-limited as an SH bake

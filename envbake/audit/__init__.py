@@ -1,0 +1,1 @@
+"""Audit: a bake measured against the definitions (check), its conventions named (detection)."""

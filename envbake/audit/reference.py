@@ -1,0 +1,104 @@
+"""The definitions of SPEC.md evaluated on a source, for `envbake check`, independently of how
+the baker computes them: no hot/residual split, no points, trees, splats or sample sets.
+
+- Specular level 0: the source area-resampled onto the file's lattice (sphere/resample.py's
+  to_cube, with 8 x 8 bilinear sub-samples a texel where the baker uses 4 x 4); to_cube is
+  tested against tests/naive.py's numpy area average.
+- Specular level i >= 1, alpha = r_i^2: the definition summed over the source's own texels,
+  each at its centre with its solid angle,
+
+      +------------------------------------------------------+
+      |             sum_j L_j omega_j D(h_j) (r.w_j)+        |
+      |  P(r) = ---------------------------------------      |
+      |              sum_j omega_j D(h_j) (r.w_j)+           |
+      +------------------------------------------------------+
+
+  after exact 2 x 2 reductions only while the texels stay under 1/16 of the lobe width
+  (lobe_width), so a source is summed at full resolution for the narrow lobes. The sum is
+  lighting/specular.py's lobe_sum kernel (tested against tests/naive.py's
+  prefilter_brute_force); nothing else of the baker is used.
+"""
+import math
+
+import numpy as np
+
+from ..lighting.specular import _direct_at, lobe_width
+from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_directions, latlong_solid_angles
+from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
+
+LEVEL0_SAMPLES = 8          # sub-samples a texel side of check's level 0
+TEXELS_PER_LOBE = 16.0      # source texels at most 1/16 of the lobe across
+
+
+def level0(env, n, lattice):
+    """Specular level 0 of face n on `lattice`: the source's area average per texel."""
+    return to_cube(env, n, lattice, min_samples=LEVEL0_SAMPLES)
+
+
+class SourceTexels:
+    """The source's texels as points (world direction, L omega, omega), at full resolution
+    and after each exact 2 x 2 reduction, built on first use."""
+
+    def __init__(self, env):
+        self.env = env
+        self._levels = []
+
+    def _level(self, k):
+        while len(self._levels) <= k:
+            if not self._levels:
+                img, kind = self._first()
+            else:
+                img, kind = self._levels[-1][3], self._levels[-1][4]
+                if kind == "cube":
+                    if img.shape[1] % 2:
+                        return self._levels[-1]
+                    img = downsample_cube(img)
+                else:
+                    if img.shape[0] % 2 or img.shape[1] % 2:
+                        return self._levels[-1]
+                    img = downsample_latlong(img)
+            self._levels.append(self._points(img, kind))
+        return self._levels[k]
+
+    def _first(self):
+        env = self.env
+        img = np.ascontiguousarray(env.pixels, np.float32)
+        if env.kind == "cube" and getattr(env, "lattice", "gl") == "exr":
+            # OpenEXR's lattice has no exact 2x2 reduction: its area average on the 'gl' lattice
+            img = to_cube(Source("cube", img, "exr"), 1 << max(0, img.shape[1].bit_length() - 1),
+                          min_samples=LEVEL0_SAMPLES)
+        return img, env.kind
+
+    def _points(self, img, kind):
+        if kind == "cube":
+            n = img.shape[1]
+            dirs = cube_directions(n).reshape(-1, 3)
+            omega = np.broadcast_to(cube_solid_angles(n), img.shape[:3]).reshape(-1)
+            angle = 2.0 / n
+        else:
+            h, w = img.shape[:2]
+            dirs = latlong_directions(w, h).reshape(-1, 3)
+            omega = np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1)
+            angle = 2.0 * math.pi / w
+        dirs = self.env.to_world(dirs.astype(np.float64))
+        energy = np.concatenate([img.reshape(-1, 3).astype(np.float64) * omega[:, None],
+                                 omega[:, None].astype(np.float64)], axis=1)
+        return (angle, np.ascontiguousarray(dirs.T), np.ascontiguousarray(energy.T), img, kind)
+
+    def points_for(self, alpha):
+        """(directions (3, N), (L omega, omega) (4, N)) with texels under the lobe / 16."""
+        limit = lobe_width(alpha) / TEXELS_PER_LOBE
+        k = 0
+        while True:
+            nxt = self._level(k + 1)
+            if nxt is self._level(k) or nxt[0] > limit:
+                break
+            k += 1
+        _, dirs, energy, _, _ = self._level(k)
+        return dirs, energy
+
+
+def specular(texels, dirs, alpha):
+    """P(r) at world directions `dirs` (K, 3) by the direct sum over the source's texels."""
+    src_dirs, energy = texels.points_for(alpha)
+    return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, energy, alpha)
