@@ -23,8 +23,9 @@ from .options import environment_options
 def command(bake, source, kind, samples, tolerance, detect, as_json, environment):
     """Check BAKE (a bake folder, or one DDS/KTX2/EXR cube map, six '{face}' files with a
     '{level}' too, an SH JSON or a LUT image) against the definitions evaluated by brute
-    force on the source. Exit 0 when every level's mean error is within --tolerance, 1 when
-    not; a failing file's conventions are detected and named as envbake options.
+    force on the source. Exit 0 when every level's mean error is within --tolerance (level 0,
+    the source resampled, within 0.5%), 1 when not; a failing file's conventions are detected
+    and named as envbake options.
 
     \b
       $ envbake check out/sky -s data_synthetic/sky_sun.hdr
@@ -46,8 +47,10 @@ def command(bake, source, kind, samples, tolerance, detect, as_json, environment
 
 def report(result):
     """The table, the conventions found and the verdict, as printed."""
+    level0 = [f.tolerance for f in result.figures if f.kind == "specular" and f.level == 0]
+    held = f", level 0 {min(level0):g}%" if level0 and min(level0) < result.tolerance else ""
     lines = [f"{result.bake} against {result.source} ({result.samples} texels per level, "
-             f"tolerance {result.tolerance:g}%)", ""]
+             f"tolerance {result.tolerance:g}%{held})", ""]
     rows = [("file", "level", "face", "holds", "mean", "p99", "")]
     for f in result.figures:
         unit = "%" if f.measure != "absolute" else "% abs"

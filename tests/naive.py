@@ -45,6 +45,47 @@ def sample_latlong_nearest(img, d):
     return img[r, c]
 
 
+def sample_latlong_bilinear(img, d):
+    """Bilinear lookup of a latlong at directions d (..., 3): texel centres at (c + .5)/W,
+    wrapping in u, clamped to the first and last rows in v."""
+    h, w = img.shape[:2]
+    u = 0.5 * (1 + np.arctan2(d[..., 0], -d[..., 2]) / np.pi)
+    v = np.arccos(np.clip(d[..., 1], -1, 1)) / np.pi
+    fx = u * w - 0.5
+    fy = np.clip(v * h - 0.5, 0, h - 1)
+    x0 = np.floor(fx)
+    ax = (fx - x0)[..., None]
+    x0 = x0.astype(int) % w
+    x1 = (x0 + 1) % w
+    y0 = np.minimum(np.floor(fy).astype(int), h - 2)
+    ay = (fy - y0)[..., None]
+    return (img[y0, x0] * (1 - ax) * (1 - ay) + img[y0, x1] * ax * (1 - ay)
+            + img[y0 + 1, x0] * (1 - ax) * ay + img[y0 + 1, x1] * ax * ay)
+
+
+def area_average(img, n, index, sub=8):
+    """SPEC.md's level 0 at flat texel indices `index` of an n x n cube (SPEC's face table):
+    the mean of the bilinear latlong over each texel's solid angle, as sub x sub sub-samples
+    uniform on the face weighted by d(omega)/d(area) = 1/(1 + s^2 + t^2)^(3/2). Returns
+    (mean radiance (K, 3), the sub-samples' luminance min and max (K,), for telling smooth
+    texels)."""
+    face, rest = np.divmod(np.asarray(index), n * n)
+    row, col = np.divmod(rest, n)
+    off = (np.arange(sub) + 0.5) / sub
+    s = 2 * (col[:, None, None] + off[None, None, :]) / n - 1          # (K, 1, sub) along i
+    t = 2 * (row[:, None, None] + off[None, :, None]) / n - 1          # (K, sub, 1) along j
+    s, t = np.broadcast_arrays(s, t)
+    d = np.empty(s.shape + (3,))
+    for f in range(6):
+        m = face == f
+        d[m] = spec_face_direction(f, s[m], t[m])
+    weight = 1 / (1 + s * s + t * t) ** 1.5
+    values = sample_latlong_bilinear(img, d)
+    mean = (values * weight[..., None]).sum((1, 2)) / weight.sum((1, 2))[:, None]
+    lum = values @ np.array([0.2126, 0.7152, 0.0722])
+    return mean, lum.min((1, 2)), lum.max((1, 2))
+
+
 # ------------------------------------------------------------------ spherical harmonics
 
 def spec_sh3(d):

@@ -102,8 +102,8 @@ def test_a_dark_room_with_bright_panels_against_brute_force():
 
 def test_a_photographed_studio_against_brute_force(tmp_path_factory):
     """The studio HDRI (mean 150 x the median: softboxes in a dark room) at level r = 0.2:
-    the residual's contrast bounded by 32 x the median keeps the dark walls from catching
-    the sampled softboxes (bounded by 256 x the median: 2.4%; now 0.9%)."""
+    the residual's contrast bounded by 16 x the median keeps the dark walls from catching
+    the sampled softboxes (bounded by 256 x the median: 2.4%)."""
     import envbake
     from clients import real_hdri
     from envbake.audit.measure import relative_errors

@@ -42,6 +42,10 @@ KINDS = ("specular", "irradiance", "sh", "lut")
 MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut"}
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
+# Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
+# but the area average. envbake's is within ~0.1% of check's; point-splatted hot texels (a
+# grid of 1, 2 or 3 columns of points a texel) measured 0.95% on the forest HDRI.
+LEVEL0_TOLERANCE = 0.5           # percent, at most --tolerance
 LUT_REFERENCE_SAMPLES = 8192
 
 
@@ -59,6 +63,7 @@ class LevelFigure:
     texels: int
     measure: str = "relative luminance"
     passed: bool = True
+    tolerance: float = 0.0       # percent, what the mean is held to
 
 
 @dataclass
@@ -316,7 +321,9 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
                 rows = figures(f, levels, lattice, ref, samples)
                 conventions = lambda: detection.cube_conventions(f, levels, lattice, ref, samples)
         for row in rows:
-            row.passed = bool(row.mean <= tolerance)
+            row.tolerance = (min(tolerance, LEVEL0_TOLERANCE)
+                             if row.kind == "specular" and row.level == 0 else float(tolerance))
+            row.passed = bool(row.mean <= row.tolerance)
         result.figures.extend(rows)
         if detect or not all(row.passed for row in rows):
             result.findings.extend(conventions())
