@@ -84,7 +84,7 @@ OPENING = 5.0           # ... beyond that, a tree node is one point once r is OP
 DIRECT_BUDGET = 320e6   # texel pairs up to which a level sums a mip instead of sampling
 FINER_BUDGET = 40e6     # ... and up to which it sums a finer mip than it needs
 MOMENT_SIZE = 128       # finest face of the energy mips that direct levels sum
-SPLIT_SIZE = 256        # face of the cube whose texels are split into residual and hot points
+SPLIT_SIZE = 128        # face of the cube split into residual and hot points (256: 4x the points, capped, worse)
 DIRECT_TEXELS_PER_LOBE = 6.0   # a direct level sums a mip with texels ~1/3 of its lobe width
 
 

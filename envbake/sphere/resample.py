@@ -53,54 +53,55 @@ def sample_latlong(img, x, y, z):
 
 
 @njit(**NJIT)
-def _latlong_level(flat, offsets, widths, h, level, u, v):
-    """Bilinear lookup of level `level` of a phi pyramid (phi_pyramid) at latlong (u, v)."""
+def _latlong_level(strip, starts, widths, level, u, v):
+    """Bilinear lookup of level `level` of a phi pyramid (phi_pyramid) at latlong (u, v):
+    wraps in u, clamps at the poles."""
+    h = strip.shape[0]
     w = widths[level]
-    fx = u * w - 0.5
+    fx = u * w - 0.5 + w                  # >= 0, so int() is floor
     fy = min(max(v * h - 0.5, 0.0), h - 1.0)
-    x0 = math.floor(fx)
-    ax = fx - x0
-    y0 = min(int(fy), h - 2) if h > 1 else 0
-    ay = fy - y0 if h > 1 else 0.0
-    x0 = int(x0)
+    ix = int(fx)
+    ax = fx - ix
+    x0 = ix - w                           # in [-1, w - 1]
     if x0 < 0:
         x0 += w
-    elif x0 >= w:
-        x0 -= w
     x1 = x0 + 1 if x0 + 1 < w else 0
+    x0 += starts[level]
+    x1 += starts[level]
+    y0 = min(int(fy), h - 2) if h > 1 else 0
+    ay = fy - y0 if h > 1 else 0.0
     y1 = min(y0 + 1, h - 1)
-    base = offsets[level]
-    i00 = base + (y0 * w + x0) * 3
-    i10 = base + (y0 * w + x1) * 3
-    i01 = base + (y1 * w + x0) * 3
-    i11 = base + (y1 * w + x1) * 3
+    p00 = strip[y0, x0]
+    p10 = strip[y0, x1]
+    p01 = strip[y1, x0]
+    p11 = strip[y1, x1]
     w00 = (1.0 - ax) * (1.0 - ay)
     w10 = ax * (1.0 - ay)
     w01 = (1.0 - ax) * ay
     w11 = ax * ay
-    return (flat[i00] * w00 + flat[i10] * w10 + flat[i01] * w01 + flat[i11] * w11,
-            flat[i00 + 1] * w00 + flat[i10 + 1] * w10 + flat[i01 + 1] * w01 + flat[i11 + 1] * w11,
-            flat[i00 + 2] * w00 + flat[i10 + 2] * w10 + flat[i01 + 2] * w01 + flat[i11 + 2] * w11)
+    return (p00[0] * w00 + p10[0] * w10 + p01[0] * w01 + p11[0] * w11,
+            p00[1] * w00 + p10[1] * w10 + p01[1] * w01 + p11[1] * w11,
+            p00[2] * w00 + p10[2] * w10 + p01[2] * w01 + p11[2] * w11)
 
 
 @njit(**NJIT)
-def sample_latlong_footprint(flat, offsets, widths, h, spacing, x, y, z):
+def sample_latlong_footprint(strip, starts, widths, spacing, x, y, z):
     """A latlong lookup for a sample that stands for `spacing` radians of the sphere: towards
     the poles a latlong row's texels narrow as sin(theta), so the sample reads the level of
     the phi pyramid whose texels are about `spacing` wide (trilinear between two levels),
     where a plain bilinear lookup would skip texels. Near the equator it is bilinear."""
     u, v = direction_to_latlong(x, y, z)
-    sin_theta = math.sqrt(max(0.0, 1.0 - min(1.0, y * y)))
-    texel = 2.0 * math.pi / widths[0] * max(sin_theta, 1e-9)
-    if spacing <= texel:
-        return _latlong_level(flat, offsets, widths, h, 0, u, v)
+    column = 2.0 * math.pi / widths[0]                 # a texel's width at the equator
+    if spacing * spacing <= column * column * (1.0 - y * y):
+        return _latlong_level(strip, starts, widths, 0, u, v)
+    texel = column * max(math.sqrt(max(0.0, 1.0 - y * y)), 1e-9)
     top = widths.shape[0] - 1
     lod = min(max(math.log2(max(spacing / texel, 1.0)), 0.0), float(top))
     m0 = int(lod)
     t = lod - m0
-    r, g, b = _latlong_level(flat, offsets, widths, h, m0, u, v)
+    r, g, b = _latlong_level(strip, starts, widths, m0, u, v)
     if t > 0.0 and m0 < top:
-        r1, g1, b1 = _latlong_level(flat, offsets, widths, h, m0 + 1, u, v)
+        r1, g1, b1 = _latlong_level(strip, starts, widths, m0 + 1, u, v)
         r += (r1 - r) * t
         g += (g1 - g) * t
         b += (b1 - b) * t
@@ -110,15 +111,15 @@ def sample_latlong_footprint(flat, offsets, widths, h, spacing, x, y, z):
 def phi_pyramid(img):
     """A latlong (H, W, 3) and its halvings in width only (each texel the mean of two
     neighbours in its row, which have the same solid angle: energy is kept), down to an odd
-    width or 4 texels: (flat float32, offsets, widths, H) for sample_latlong_footprint."""
+    width or 4 texels, side by side in one (H, < 2W, 3) strip: (strip, first column of each
+    level, widths) for sample_latlong_footprint."""
     levels = [np.ascontiguousarray(img, np.float32)]
     while levels[-1].shape[1] % 2 == 0 and levels[-1].shape[1] > 4:
         a = levels[-1]
-        levels.append(np.ascontiguousarray(0.5 * (a[:, 0::2] + a[:, 1::2]), np.float32))
+        levels.append(0.5 * (a[:, 0::2] + a[:, 1::2]))
     widths = np.array([lv.shape[1] for lv in levels], np.int64)
-    sizes = np.array([lv.size for lv in levels], np.int64)
-    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    return np.concatenate([lv.reshape(-1) for lv in levels]), offsets, widths, img.shape[0]
+    starts = np.concatenate([[0], np.cumsum(widths)[:-1]]).astype(np.int64)
+    return np.ascontiguousarray(np.concatenate(levels, axis=1), np.float32), starts, widths
 
 
 @njit(**NJIT)
@@ -297,14 +298,13 @@ def _frame(src):
 @njit(**NJIT)
 def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, spacing, x, y, z):
     """The source's radiance towards world direction (x, y, z), read at frame^T (x, y, z) by
-    a sample standing for `spacing` radians. `latlong` is a phi pyramid (flat, offsets,
-    widths, height)."""
+    a sample standing for `spacing` radians. `latlong` is a phi pyramid (strip, starts,
+    widths)."""
     sx = frame[0, 0] * x + frame[1, 0] * y + frame[2, 0] * z
     sy = frame[0, 1] * x + frame[1, 1] * y + frame[2, 1] * z
     sz = frame[0, 2] * x + frame[1, 2] * y + frame[2, 2] * z
     if mode == LATLONG:
-        return sample_latlong_footprint(latlong[0], latlong[1], latlong[2], latlong[3], spacing,
-                                        sx, sy, sz)
+        return sample_latlong_footprint(latlong[0], latlong[1], latlong[2], spacing, sx, sy, sz)
     if mode == CUBE_GL:
         return sample_cube(pyr, offsets, sizes, 0, sx, sy, sz)
     return sample_exr_cube(faces, sx, sy, sz)
@@ -330,6 +330,10 @@ def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_
             kb = k
             if dst_mode != LATLONG:
                 a0, a1 = texel_cell(lattice, i, width)
+                ac = 0.5 * (a0 + a1)
+                bc = 0.5 * (b0 + b1)
+                qc = 1.0 + ac * ac + bc * bc
+                texel_omega = (a1 - a0) * (b1 - b0) / (qc * math.sqrt(qc))
             if src_mode == LATLONG and k > 1:
                 # latlong texels narrow by sin(theta) towards the poles: twice as many
                 # sub-samples a side within 17 degrees of them (nearer, where that is not
@@ -342,6 +346,9 @@ def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_
                 sin_theta = math.sqrt(max(0.0, 1.0 - wy * wy))
                 ka = 2 * k if sin_theta < 0.3 else k
                 kb = ka if dst_mode != LATLONG else k
+            # the angle a sub-sample stands for (which level of the phi pyramid it reads)
+            spacing = (math.sqrt(texel_omega / (ka * kb)) if dst_mode != LATLONG
+                       else math.pi / height / kb)
             for b in range(kb):
                 for a in range(ka):
                     if dst_mode != LATLONG:
@@ -350,14 +357,11 @@ def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_
                         x, y, z = cell_direction(lattice, face, sc, tc)
                         q = 1.0 + sc * sc + tc * tc
                         w = 1.0 / (q * math.sqrt(q))       # d(omega)/d(area) on the face
-                        # the sub-sample's share of the texel, as an angle
-                        spacing = math.sqrt((a1 - a0) * (b1 - b0) * w / (ka * kb))
                     else:
                         u = (i + (a + 0.5) / ka) / width
                         v = (j + (b + 0.5) / kb) / height
                         x, y, z = latlong_direction(u, v)
                         w = math.sin(v * math.pi)
-                        spacing = math.pi / height / kb
                     r, g, bl = sample_source(src_mode, src_latlong, pyr, offsets, sizes,
                                              src_faces, frame, spacing, x, y, z)
                     acc0 += w * r
