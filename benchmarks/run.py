@@ -159,10 +159,14 @@ def prefilter_accuracy(path, size=256, per_level=300, seed=0):
     w = luminance_weights(env.colour_space)
     rng = np.random.default_rng(seed)
     rows = []
-    for level, r in zip(range(1, len(chain)), roughness_of_levels(len(chain))[1:]):
-        dirs = cube_directions(chain[level].shape[1]).reshape(-1, 3)
-        idx = rng.choice(dirs.shape[0], min(per_level, dirs.shape[0]), replace=False)
-        ref = naive.prefilter_brute_force(env.kind, env.pixels, dirs[idx], r * r, chunk=32)
+    for level, r in enumerate(roughness_of_levels(len(chain))):
+        n = chain[level].shape[1]
+        idx = rng.choice(6 * n * n, min(per_level, 6 * n * n), replace=False)
+        if level == 0:          # the area average of the bilinear source
+            ref = naive.area_average(env.pixels.astype(np.float64), n, idx)[0]
+        else:
+            dirs = cube_directions(n).reshape(-1, 3)
+            ref = naive.prefilter_brute_force(env.kind, env.pixels, dirs[idx], r * r, chunk=32)
         got = chain[level].reshape(-1, 3)[idx]
         rel = np.abs(got @ w - ref @ w) / np.maximum(ref @ w, 1e-30)
         rows.append((level, r, float(rel.mean()), float(np.percentile(rel, 99))))
@@ -180,10 +184,138 @@ def real_hdris():
     return clients.decode_hdris(clients.fetch_hdris(NPM), os.path.join(INPUTS, "hdri"))
 
 
-def hdri_accuracy(paths, per_level=200):
-    """Per HDRI, the prefilter's mean relative luminance error per level (default bake)."""
-    return {name: [mean for _, _, mean, _ in prefilter_accuracy(path, per_level=per_level)]
-            for name, path in sorted(paths.items())}
+# The pipeline the specular core is held to: envbake 0.1.0, the speed before the hot threshold
+# fell (and its level-0 grid came); `--baseline REV` names another commit.
+BASELINE = "845c43f"
+
+CHAIN = r'''
+import json, sys, time
+import numpy as np
+import envbake
+path, out = sys.argv[1], sys.argv[2]
+env = envbake.load_environment(path)
+envbake.prefilter(env, size=256)                   # warm: caches loaded, pages touched
+runs = []
+for _ in range(int(sys.argv[3])):
+    marks = []
+    t0 = time.perf_counter()
+    def progress(level, done, total):
+        if done == total:
+            marks.append(time.perf_counter() - t0)
+    chain = envbake.prefilter(env, size=256, progress=progress)
+    runs.append(marks)
+np.savez(out, *chain)
+print(json.dumps(runs))
+'''
+
+
+def pipeline_at(rev, folder):
+    """A checkout of commit `rev` of this repository in `folder` (git worktree, detached):
+    the baseline pipeline, imported from source with PYTHONPATH. None without git history."""
+    if os.path.isdir(os.path.join(folder, "envbake")):
+        return folder
+    r = subprocess.run(["git", "-C", REPO, "worktree", "add", "--detach", "-f", folder, rev],
+                       capture_output=True, text=True)
+    return folder if r.returncode == 0 else None
+
+
+def run_chain(path, out, root=None, repeats=3):
+    """(chain as a list of (6, n, n, 3), seconds per level (median of `repeats` warm runs,
+    level 0 including the source's resampling and split)) of the default prefilter, by the
+    installed envbake or the checkout at `root`, in a fresh process."""
+    import numpy as np
+    env = dict(os.environ)
+    if root:
+        env["PYTHONPATH"] = root
+        env["NUMBA_CACHE_DIR"] = os.path.join(root, ".numba-cache")
+    r = subprocess.run([sys.executable, "-c", CHAIN, path, out, str(repeats)], capture_output=True,
+                       text=True, env=env, cwd=root or tempfile.gettempdir())
+    if r.returncode:
+        raise RuntimeError(r.stderr)
+    runs = json.loads(r.stdout.strip().splitlines()[-1])
+    per_run = [[b - a for a, b in zip([0.0] + marks[:-1], marks)] for marks in runs]
+    seconds = [statistics.median(run[i] for run in per_run) for i in range(len(per_run[0]))]
+    data = np.load(out)
+    return [data[f"arr_{i}"] for i in range(len(data.files))], seconds
+
+
+def chain_errors(path, chain, reference, per_level=200, level0_texels=1000, seed=0):
+    """Mean relative luminance error per level of a chain against the definitions computed
+    another way (tests/naive.py): level 0 against the area average of the bilinear source,
+    levels >= 1 against the brute-force sum over every source texel. `reference` caches them
+    by (level, size)."""
+    import numpy as np
+    import naive
+    import envbake
+    from envbake.lighting.specular import roughness_of_levels
+    from envbake.sphere.geometry import cube_directions
+    env = envbake.load_environment(path)
+    img = env.pixels.astype(np.float64)
+    w = np.array([0.2126, 0.7152, 0.0722])
+    rng = np.random.default_rng(seed)
+    errors = []
+    for level, r in enumerate(roughness_of_levels(len(chain))):
+        n = chain[level].shape[1]
+        if (level, n) not in reference:
+            if level == 0:
+                index = rng.choice(6 * n * n, min(level0_texels, 6 * n * n), replace=False)
+                reference[level, n] = index, naive.area_average(img, n, index)[0]
+            else:
+                dirs = cube_directions(n).reshape(-1, 3)
+                index = rng.choice(dirs.shape[0], min(per_level, dirs.shape[0]), replace=False)
+                reference[level, n] = index, naive.prefilter_brute_force(
+                    env.kind, env.pixels, dirs[index], r * r, chunk=32)
+        index, ref = reference[level, n]
+        got = chain[level].reshape(-1, 3)[index].astype(np.float64)
+        y = ref @ w
+        errors.append(float((np.abs(got @ w - y) / np.maximum(y, 0.01 * y.mean())).mean()))
+    return errors
+
+
+def level0_picture(path, target):
+    import naive
+    import envbake
+    env = envbake.load_environment(path)
+    naive.level0_error_picture(target, env.pixels.astype("float64"),
+                               envbake.prefilter(env, size=256, levels=1)[0])
+
+
+def regression(paths, baseline, tmp, out):
+    """Per HDRI and level: error and time of the installed pipeline beside the baseline's, in
+    the same run; a level whose error or time grew by more than 20% is marked."""
+    root = pipeline_at(baseline, os.path.join(tmp, "baseline"))
+    def flag(new, old, floor=0.0):
+        return " **▲**" if old > 0 and new > 1.2 * old and new - old > floor else ""
+    out(f"| HDRI | level | error | baseline | time s | baseline s |")
+    out("|---|---:|---:|---:|---:|---:|")
+    totals = [0.0, 0.0]
+    worst = {"ours": [0.0] * 6, "baseline": [0.0] * 6}
+    marked = []
+    for name, path in sorted(paths.items()):
+        reference = {}
+        chain, seconds = run_chain(path, os.path.join(tmp, "ours.npz"))
+        errors = chain_errors(path, chain, reference)
+        if root:
+            old_chain, old_seconds = run_chain(path, os.path.join(tmp, "old.npz"), root)
+            old_errors = chain_errors(path, old_chain, reference)
+        else:
+            old_seconds, old_errors = [0.0] * len(seconds), [0.0] * len(errors)
+        totals[0] += sum(seconds)
+        totals[1] += sum(old_seconds)
+        for level in range(len(errors)):
+            worst["ours"][level] = max(worst["ours"][level], errors[level])
+            worst["baseline"][level] = max(worst["baseline"][level], old_errors[level])
+            # a time is marked when it also grew by 5 ms or more (timer noise on tiny levels)
+            e, t = flag(errors[level], old_errors[level]), flag(seconds[level], old_seconds[level], 0.005)
+            if e or t:
+                marked.append(f"{name} level {level}" + (" error" if e else "") + (" time" if t else ""))
+            out(f"| {name} | {level} | {errors[level] * 100:.2f}%{e} | {old_errors[level] * 100:.2f}% | "
+                f"{seconds[level]:.3f}{t} | {old_seconds[level]:.3f} |")
+        out(f"| {name} | all | | | {sum(seconds):.2f}{flag(sum(seconds), sum(old_seconds))} | "
+            f"{sum(old_seconds):.2f} |")
+    if root:
+        subprocess.run(["git", "-C", REPO, "worktree", "remove", "--force", root], capture_output=True)
+    return totals, worst, marked, root
 
 
 def oiio_decode(path):
@@ -289,6 +421,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="1 run each, no 4096 input, no accuracy")
     ap.add_argument("--smoke", action="store_true",
                     help="the tests' run: --quick with tiny sizes and no cold start")
+    ap.add_argument("--baseline", default=BASELINE,
+                    help=f"commit whose pipeline the specular table compares with (default {BASELINE})")
     ap.add_argument("--output", default=os.path.join(HERE, "results.md"),
                     help="where the report goes (default benchmarks/results.md)")
     args = ap.parse_args()
@@ -390,11 +524,13 @@ def main():
     if not args.quick:
         out()
         out("Prefilter accuracy at default settings (256 face, 6 levels): mean and 99th "
-            "percentile of the relative luminance error against the brute-force sum of the "
-            "definition over every source texel (tests/naive.py), 300 random texels per level.")
+            "percentile of the relative luminance error against the definitions computed another "
+            "way (tests/naive.py): level 0 against the area average of the bilinear source, "
+            "levels >= 1 against the brute-force sum over every source texel; 300 random texels "
+            "per level.")
         out()
-        out("| input | " + " | ".join(f"level {i} (r={i / 5:.1f})" for i in range(1, 6)) + " |")
-        out("|---|" + "---:|" * 5)
+        out("| input | " + " | ".join(f"level {i} (r={i / 5:.1f})" for i in range(0, 6)) + " |")
+        out("|---|" + "---:|" * 6)
         for name, path in (("sky1024 (sun)", sky), ("city1024", city)):
             rows = prefilter_accuracy(path)
             out(f"| {name} | " + " | ".join(f"{mean * 100:.2f}% / {p99 * 100:.1f}%"
@@ -402,18 +538,31 @@ def main():
     if not args.quick:
         hdris = real_hdris()
         out()
-        out(f"The same on the {len(hdris)} photographed CC0 HDRIs of @pmndrs/assets (512x256, "
-            "fetched with npm, never committed), 200 texels per level: mean error per level.")
+        out(f"### The specular core on the {len(hdris)} photographed CC0 HDRIs of @pmndrs/assets")
         out()
-        out("| HDRI | " + " | ".join(f"r={i / 5:.1f}" for i in range(1, 6)) + " | worst |")
-        out("|---|" + "---:|" * 6)
-        worst = 0.0
-        for name, means in hdri_accuracy(hdris).items():
-            worst = max(worst, max(means))
-            out(f"| {name} | " + " | ".join(f"{m * 100:.2f}%" for m in means) +
-                f" | {max(means) * 100:.2f}% |")
+        out(f"512x256, fetched with npm, never committed. Default prefilter (256, 6 levels), in a "
+            f"fresh process, warm, median of 3; beside it, in the same run, the baseline pipeline "
+            f"(commit {args.baseline}, envbake 0.1.0, checked out with git worktree). Error: mean "
+            "relative luminance error against the definitions computed another way "
+            "(tests/naive.py): level 0 against the area average of the bilinear source (8 x 8 "
+            "sub-samples a texel, 1000 texels), levels >= 1 against the brute-force sum over every "
+            "source texel (200 texels). Time per level from the progress callback (level 0 holds "
+            "the source's resampling and split). **▲**: more than 20% above the baseline.")
         out()
-        out(f"Worst level over every HDRI: {worst * 100:.2f}%.")
+        totals, worst, marked, root = regression(hdris, args.baseline, tmp, out)
+        out()
+        out("Worst level over the HDRIs, ours / baseline: " + ", ".join(
+            f"level {i} {a * 100:.2f}% / {b * 100:.2f}%"
+            for i, (a, b) in enumerate(zip(worst["ours"], worst["baseline"]))) + ".")
+        out(f"Prefilter time summed over the HDRIs: {totals[0]:.2f} s, baseline {totals[1]:.2f} s "
+            f"({totals[0] / max(totals[1], 1e-9):.2f}x)." if root else
+            "No baseline: this checkout has no git history to take it from.")
+        out("Marked (grew > 20%): " + ("; ".join(marked) if marked else "none") + ".")
+        level0_picture(hdris["forest"], os.path.join(HERE, "level0_forest.png"))
+        out()
+        out("Level 0 of the forest HDRI, face -Z, and its relative error to the area average "
+            "(white: 2% or more), where a grid of splatted points would show: "
+            "[level0_forest.png](level0_forest.png).")
         rows, half = bc6h_profiles(sky, tmp)
         out()
         out(f"BC6H (Intel's ISPC compressor) of the default chain of sky1024, per quality profile: "
@@ -460,6 +609,9 @@ def smoke(exe, output):
         lines.append(f"| {label} | {wall:.2f} | {cpu:.2f} | {rss:.0f} | {ph['compute']:.2f} |")
     rows = prefilter_accuracy(inputs["city64"], size=32, per_level=10)
     lines.append("accuracy " + " ".join(f"{mean:.4f}" for _, _, mean, _ in rows))
+    chain, _ = run_chain(inputs["city64"], os.path.join(tmp, "chain.npz"), repeats=1)
+    errors = chain_errors(inputs["city64"], chain, {}, per_level=10, level0_texels=50)
+    lines.append("chain " + " ".join(f"{e:.4f}" for e in errors))
     shutil.rmtree(tmp, ignore_errors=True)
     print("\n".join(lines))
     with open(output, "w") as f:

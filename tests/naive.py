@@ -86,6 +86,21 @@ def area_average(img, n, index, sub=8):
     return mean, lum.min((1, 2)), lum.max((1, 2))
 
 
+def level0_error_picture(path, img, level0):
+    """Write a PNG of level 0's face -Z beside its relative error to area_average (white: 2%
+    or more), where a grid of splatted points shows as lines."""
+    from envbake.io.images import write_image
+    n = level0.shape[1]
+    w = np.array([0.2126, 0.7152, 0.0722])
+    lum = level0[5].astype(np.float64) @ w
+    ref = area_average(img, n, np.arange(5 * n * n, 6 * n * n), sub=6)[0] @ w
+    rel = np.clip(np.abs(lum.reshape(-1) - ref) / np.maximum(ref, 1e-6) / 0.02, 0, 1).reshape(n, n)
+    shown = np.clip(lum / max(np.percentile(lum, 99), 1e-30), 0, 1) ** (1 / 2.2)
+    picture = np.concatenate([shown, rel], axis=1)
+    write_image(path, np.repeat(picture[..., None], 3, axis=2).astype(np.float32), "uint8")
+    return path
+
+
 # ------------------------------------------------------------------ spherical harmonics
 
 def spec_sh3(d):

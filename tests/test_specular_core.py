@@ -20,23 +20,6 @@ TEXELS = 1500
 FAILURES = os.environ.get("ENVBAKE_FAILURES", os.path.join(os.path.dirname(__file__), "failures"))
 
 
-def error_picture(name, img, level0, n):
-    """A PNG of level 0's face -Z, its relative error to the area average beside it (white =
-    2% or more), where a grid would show; returns its path."""
-    from envbake.io.images import write_image
-    face = level0[5].astype(np.float64)
-    lum = face @ np.array([0.2126, 0.7152, 0.0722])
-    index = np.arange(5 * n * n, 6 * n * n)
-    ref = naive.area_average(img, n, index, sub=6)[0] @ np.array([0.2126, 0.7152, 0.0722])
-    rel = np.clip(np.abs(lum.reshape(-1) - ref) / np.maximum(ref, 1e-6) / 0.02, 0, 1).reshape(n, n)
-    shown = np.clip(lum / np.percentile(lum, 99), 0, 1) ** (1 / 2.2)
-    picture = np.concatenate([shown, rel], axis=1)
-    os.makedirs(FAILURES, exist_ok=True)
-    path = os.path.join(FAILURES, f"level0_{name}.png")
-    write_image(path, np.repeat(picture[..., None], 3, axis=2).astype(np.float32), "uint8")
-    return path
-
-
 @pytest.mark.parametrize("name", HDRIS)
 def test_level0_is_the_area_average_of_the_source(tmp_path_factory, name):
     """Level 0 against tests/naive.py's area average (8 x 8 bilinear sub-samples a texel) at
@@ -54,7 +37,8 @@ def test_level0_is_the_area_average_of_the_source(tmp_path_factory, name):
     smooth = hi <= 1.1 * lo
     worst_smooth = float(rel[smooth].max()) if smooth.any() else 0.0
     if rel.mean() > 0.001 or worst_smooth > 0.02:
-        picture = error_picture(name, img, level0, SIZE)
+        os.makedirs(FAILURES, exist_ok=True)
+        picture = naive.level0_error_picture(os.path.join(FAILURES, f"level0_{name}.png"), img, level0)
         pytest.fail(f"{name}: level 0 mean {rel.mean():.4%}, worst smooth texel "
                     f"{worst_smooth:.2%}; face -Z and its error in {picture}")
 

@@ -28,7 +28,7 @@ angle, 4 x 4 sub-samples or more). Then, per level:
 
 - Narrow lobes (r = 0.2): L = L_res + L_hot on the cube.
   L_hot: the texels brighter than T = 8x the mean luminance (a sun 30,000x the sky, lamps,
-  windows; in mostly dark scenes T drops to 16x the median, never below 1/20 of the mean,
+  windows; in mostly dark scenes T drops to 8x the median, never below 1/20 of the mean,
   see split_hot). Each is a point of energy E_j = L_hot,j omega_j at its direction, merged
   per level into clusters much smaller than the lobe. Their part, sum_j E_j D(h_j)(r.w_j)+ /
   C(alpha), is exact up to the cluster size: no fireflies, energy kept. It is summed over a
@@ -72,9 +72,9 @@ from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
 HOT_RATIO = 8.0         # texels brighter than this times the mean luminance are points
 MIN_HOT_RATIO = 0.05    # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot),
-MEDIAN_RATIO = 16.0     # but never below MIN_HOT_RATIO x the mean
+MEDIAN_RATIO = 8.0     # but never below MIN_HOT_RATIO x the mean
 MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
-DEFAULT_SAMPLES = 160   # per texel of a sampled level (error ~1/sqrt(samples))
+DEFAULT_SAMPLES = 128   # per texel of a sampled level (error ~1/sqrt(samples))
 LEVEL0_SAMPLES = 4      # sub-samples per texel side at least, for an area-exact level 0
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
@@ -82,9 +82,9 @@ MAX_SOURCE_SIZE = 512
 NEAR_LOBES = 2.0        # hot clusters within this many lobe widths of r count one by one
 OPENING = 5.0           # ... beyond that, a tree node is one point once r is OPENING radii away
 DIRECT_BUDGET = 320e6   # texel pairs up to which a level sums a mip instead of sampling
-FINER_BUDGET = 40e6     # ... and up to which it sums a finer mip than it needs
+FINER_BUDGET = 20e6     # ... and up to which it sums a finer mip than it needs
 MOMENT_SIZE = 128       # finest face of the energy mips that direct levels sum
-SPLIT_SIZE = 128        # face of the cube split into residual and hot points (256: 4x the points, capped, worse)
+SPLIT_SIZE = 128        # the residual/hot split's face at least (256 on 1024-wide inputs: 4x the points, capped, worse)
 DIRECT_TEXELS_PER_LOBE = 6.0   # a direct level sums a mip with texels ~1/3 of its lobe width
 
 
@@ -396,9 +396,13 @@ def check_options(size, levels):
                          f"(each level halves the face)")
 
 
-def default_source_size(env):
+def default_source_size(env, size=SPECULAR_SIZE):
+    """Face of the residual pyramid the sampled levels read: about the input's resolution
+    (a quarter of a latlong's width), but no finer than half the chain's face (at least 128),
+    which is all the narrowest sampled lobe's samples reach (their lods are >= 1 there)."""
     width = env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1]
-    return int(min(MAX_SOURCE_SIZE, max(16, 2 ** int(math.log2(max(1, width // 4))))))
+    return int(min(MAX_SOURCE_SIZE, max(16, 2 ** int(math.log2(max(1, width // 4)))),
+                   max(SPLIT_SIZE, size // 2)))
 
 
 @dataclass
@@ -492,7 +496,7 @@ def point_tree(dirs, energy, weights, alpha, near=NEAR_LOBES):
 def split_environment(env, size, source_size, clamp=None):
     """The Split of `env` for a chain of face `size` sampling a residual of `source_size`:
     one area resampling of the whole environment onto a cube of the larger of the two (and of
-    MOMENT_SIZE), split at SPLIT_SIZE (or source_size) into the residual and the hot texels."""
+    MOMENT_SIZE), split at source_size into the residual and the hot texels."""
     weights = luminance_weights(env.colour_space)
     pixels = env.pixels
     if clamp is not None:
@@ -502,8 +506,7 @@ def split_environment(env, size, source_size, clamp=None):
         pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
     source = Source(env.kind, pixels, env.lattice, env.frame)
     full = to_cube(source, max(size, source_size, MOMENT_SIZE), min_samples=LEVEL0_SAMPLES)
-    residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, max(source_size, SPLIT_SIZE)),
-                                               weights)
+    residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, source_size), weights)
     pyramid = cube_pyramid(reduce_cube(residual, source_size))
     return Split(pyramid, hot_dirs, hot_energy, weights, full, source)
 
@@ -515,7 +518,7 @@ def check_prefilter_options(env, size, levels, samples, source_size):
     samples = DEFAULT_SAMPLES if samples is None else samples
     if not 1 <= samples <= 1 << 20:
         raise UsageError(f"--samples {samples} is out of range 1..1048576")
-    source_size = default_source_size(env) if source_size is None else source_size
+    source_size = default_source_size(env, size) if source_size is None else source_size
     if source_size < 1 or source_size & (source_size - 1) or source_size > 4096:
         raise UsageError(f"--source-size {source_size} is not a power of two from 1 to 4096")
     return levels, samples, source_size

@@ -76,7 +76,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
                                working_space=output_space, rotate=rotate, up=up, mirror=mirror)
         sources.append(_source_record(path, env))
-        source_sizes.append(source_size or default_source_size(env))
+        source_sizes.append(source_size or default_source_size(env, size))
         c = sh(env, bands=bands, window=window, strength=strength)
         coefficients.append(c)
         if irradiance_method == "sh":
