@@ -23,6 +23,8 @@ _LAZY = {
     "ltc_tables": ("api", "ltc_tables"),
     "ltc_shade": ("api", "ltc_shade"),
     "polygon_irradiance": ("api", "polygon_irradiance"),
+    "phong_polygon": ("api", "phong_polygon"),
+    "phong_shade": ("api", "phong_shade"),
     "SHCoefficients": ("api", "SHCoefficients"),
     "api": ("api", None),
 }

@@ -17,12 +17,13 @@ import os
 
 from .pipeline.inputs import load_environment
 from .pipeline.jobs import (SHCoefficients, brdf_lut, irradiance, ltc_shade, ltc_tables,
-                            polygon_irradiance, prefilter, set_threads, sh)
+                            phong_polygon, phong_shade, polygon_irradiance, prefilter, set_threads,
+                            sh)
 from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
            "brdf_lut", "bake", "check", "set_threads", "ltc_tables", "ltc_shade",
-           "polygon_irradiance"]
+           "polygon_irradiance", "phong_polygon", "phong_shade"]
 
 
 def bake(inputs, out_dir, **options):

@@ -341,3 +341,75 @@ def polygon_lambert(normal, vertices, order=48, levels=3):
         integrand = np.maximum(p @ n, 0) * np.abs(p @ nl) / (np.pi * r2 * r2)
         total += (integrand * jac * W).sum()
     return total
+
+
+# ------------------------------------------------------------------ Phong over polygons
+
+_GL = {16: np.polynomial.legendre.leggauss(16)}
+
+
+def _clip_planar(poly, axis):
+    """A planar convex polygon (K, 3) cut by the plane axis.x = 0, keeping axis.x >= 0."""
+    out = []
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        dp, dq = p @ axis, q @ axis
+        if dp >= 0:
+            out.append(p)
+        if (dp >= 0) != (dq >= 0):
+            out.append(p + dp / (dp - dq) * (q - p))
+    return np.array(out).reshape(-1, 3)
+
+
+def _triangle_rule(p0, p1, p2, f, order):
+    """Gauss-Legendre on the square mapped onto the triangle (Duffy): sum of f dA."""
+    x, w = _GL[order]
+    x, w = (x + 1) / 2, w / 2
+    s, t = np.meshgrid(x, x, indexing="ij")
+    ws = np.outer(w, w) * s
+    pts = p0 + s[..., None] * (p1 - p0) + (s * t)[..., None] * (p2 - p1)
+    area2 = np.linalg.norm(np.cross(p1 - p0, p2 - p1))
+    return float((f(pts) * ws).sum() * area2)
+
+
+def _split(p0, p1, p2):
+    a, b, c = (p0 + p1) / 2, (p1 + p2) / 2, (p2 + p0) / 2
+    return (p0, a, c), (a, p1, b), (c, b, p2), (a, b, c)
+
+
+def _adaptive(p0, p1, p2, f, tol, whole=None, depth=0):
+    """The triangle's integral: its 16^2 rule against the sum of its four halves' (each at
+    least 3 levels down, so a narrow peak is not missed), split further until they agree."""
+    whole = _triangle_rule(p0, p1, p2, f, 16) if whole is None else whole
+    parts = [_triangle_rule(*t, f, 16) for t in _split(p0, p1, p2)]
+    if depth >= 3 and abs(sum(parts) - whole) <= tol or depth >= 14:
+        return sum(parts)
+    return sum(_adaptive(*t, f, tol / 4, part, depth + 1)
+               for t, part in zip(_split(p0, p1, p2), parts))
+
+
+def phong_cubature(vertices, axis, exponent, normal=None, tol=1e-13):
+    """integral over the spherical projection (seen from the origin) of a planar convex
+    polygon of max(0, a.l)^n, times max(0, b.l) with a normal: the polygon cut in its own plane
+    by a.x >= 0 (and b.x >= 0), fanned into triangles, each integrated over the plane with the
+    solid-angle Jacobian |N.x| / |x|^3 by a Gauss-Legendre rule of 16^2 points, split in four
+    (at least three times) until a triangle and its halves agree to `tol`."""
+    poly = np.asarray(vertices, np.float64)
+    a = np.asarray(axis, np.float64) / np.linalg.norm(axis)
+    b = None if normal is None else np.asarray(normal, np.float64) / np.linalg.norm(normal)
+    poly = _clip_planar(poly, a)
+    if b is not None and len(poly) >= 3:
+        poly = _clip_planar(poly, b)
+    if len(poly) < 3:
+        return 0.0
+    plane = np.cross(poly[1] - poly[0], poly[2] - poly[0])
+    plane /= np.linalg.norm(plane)
+
+    def f(x):
+        r = np.linalg.norm(x, axis=-1)
+        l = x / r[..., None]
+        value = np.maximum(l @ a, 0) ** exponent
+        if b is not None:
+            value = value * np.maximum(l @ b, 0)
+        return value * np.abs(x @ plane) / r ** 3
+    return sum(_adaptive(poly[0], poly[i], poly[i + 1], f, tol) for i in range(1, len(poly) - 1))

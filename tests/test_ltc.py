@@ -226,7 +226,8 @@ def test_shader_code_compiles_with_glslang(tmp_path, run, language):
 uniform sampler2D a; uniform sampler2D b; out vec4 o;
 void main() { vec3 q[4] = vec3[4](vec3(1,1,2), vec3(-1,1,2), vec3(-1,-1,2), vec3(1,-1,2));
   o = vec4(envbakeLtcSpecular(a, b, vec3(0,0,1), vec3(0,0.6,0.8), vec3(0), 0.5, vec3(0.04), 1.0, q),
-           envbakePolygonIrradiance(vec3(0,0,1), vec3(0), q)); }
+           envbakePolygonIrradiance(vec3(0,0,1), vec3(0), q)
+           + envbakePhongPolygon(vec3(0,0,1), 40, true, vec3(0,0.6,0.8), vec3(0), q)); }
 """
         path, args = tmp_path / "ltc.frag", []
     else:
@@ -235,7 +236,8 @@ Texture2D t1 : register(t0); Texture2D t2 : register(t1); SamplerState s : regis
 float4 main(float4 pos : SV_Position) : SV_Target {
   float3 q[4] = { float3(1,1,2), float3(-1,1,2), float3(-1,-1,2), float3(1,-1,2) };
   return float4(envbakeLtcSpecular(t1, t2, s, float3(0,0,1), float3(0,0.6,0.8), float3(0,0,0), 0.5,
-                float3(0.04,0.04,0.04), 1.0, q), envbakePolygonIrradiance(float3(0,0,1), float3(0,0,0), q));
+                float3(0.04,0.04,0.04), 1.0, q), envbakePolygonIrradiance(float3(0,0,1), float3(0,0,0), q)
+                + envbakePhongPolygon(float3(0,0,1), 40, true, float3(0,0.6,0.8), float3(0,0,0), q));
 }
 """
         path, args = tmp_path / "ltc.hlsl", ["-V", "-D", "-e", "main", "-o", str(tmp_path / "ltc.spv")]

@@ -3,6 +3,8 @@ GL_TEXTURE_CUBE_MAP_POSITIVE_X + i, every level), sampled with textureLod under 
 filtering at face centres, edges, corners and random directions, at every lod and between;
 compared with envbake's own CPU lookup. A wrong face, flip or level shows as errors of order 1
 (the input is direction-coded); a deliberately flipped face is shown to fail."""
+import math
+
 import numpy as np
 import pytest
 
@@ -207,3 +209,59 @@ void main() {
     np.testing.assert_allclose(got[:, 3], want[:, 1], rtol=2e-3, atol=1e-6)      # Lambert, float32
     np.testing.assert_allclose(got[:, 0], want[:, 0], rtol=0.01, atol=2e-4)      # LTC specular
     assert count >= 60 and (want[:, 0] > 1e-3).sum() > 30
+
+
+def test_phong_glsl_in_the_driver_matches_the_library(gl, run):
+    """envbakePhongPolygon (from `envbake ltc --format glsl`) compiled by the driver agrees
+    with envbake.phong_polygon on random quads, exponents 0 to 500, with and without the
+    normal's cosine, within float32 rounding."""
+    import envbake
+    src = run("ltc", "--format", "glsl").stdout
+    program = gl.ctx.compute_shader("#version 430\n" + src + """
+layout(local_size_x = 16) in;
+layout(std430, binding = 0) buffer Cases { vec4 data[]; };     // per case: 7 vec4
+layout(std430, binding = 1) buffer Results { float result[]; };
+uniform int count;
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(count)) return;
+    vec4 a = data[7u * i], b = data[7u * i + 1u], c = data[7u * i + 2u];
+    vec3 quad[4] = vec3[4](data[7u * i + 3u].xyz, data[7u * i + 4u].xyz, data[7u * i + 5u].xyz,
+                           data[7u * i + 6u].xyz);
+    result[i] = envbakePhongPolygon(a.xyz, int(a.w), b.w > 0.5, b.xyz, c.xyz, quad);
+}
+""")
+    rng = np.random.default_rng(11)
+    rows, want = [], []
+    for case in range(96):
+        n = int(rng.choice([0, 1, 2, 7, 30, 120, 500]))
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        normal = axis + rng.normal(size=3) * 0.6
+        normal /= np.linalg.norm(normal)
+        p = rng.normal(size=3)
+        centre = p + (axis + rng.normal(size=3) * min(0.5, 2 / math.sqrt(n + 1))) * rng.uniform(1, 3)
+        u = np.cross(centre - p, rng.normal(size=3))
+        u /= np.linalg.norm(u)
+        v = np.cross((centre - p) / np.linalg.norm(centre - p), u)
+        h, k = rng.uniform(0.2, 2.0, 2)
+        quad = np.array([centre - h * u - k * v, centre + h * u - k * v, centre + h * u + k * v,
+                         centre - h * u + k * v])
+        with_normal = case % 2 == 1
+        rows += [[*axis, n], [*normal, float(with_normal)], [*p, 0], *[[*x, 0] for x in quad]]
+        want.append(envbake.phong_polygon(quad, axis, n, normal=normal if with_normal else None,
+                                          position=p))
+    data = np.array(rows, np.float32)
+    count = len(want)
+    inp = gl.ctx.buffer(data.tobytes())
+    out = gl.ctx.buffer(reserve=count * 4)
+    inp.bind_to_storage_buffer(0)
+    out.bind_to_storage_buffer(1)
+    program["count"] = count
+    program.run((count + 15) // 16)
+    gl.ctx.finish()
+    got = np.frombuffer(out.read(), np.float32)
+    want = np.array(want)
+    scale = 2 * math.pi / (data[0::7, 3] + 1)          # the lobe's whole integral
+    np.testing.assert_allclose(got, want, rtol=2e-3, atol=1e-5)
+    assert (want > 1e-3 * scale).sum() > 60

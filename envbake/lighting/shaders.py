@@ -127,6 +127,94 @@ vec3 envbakeLtcSpecular(sampler2D ltc1, sampler2D ltc2, vec3 N, vec3 V, vec3 P, 
 }}
 """
 
+
+_PHONG_GLSL = """\
+// envbake: Phong over a unit-radiance quad, exactly (Arvo 1995, as lighting/phong.py): the
+// integral over the quad seen from P of max(0, A.l)^n, times max(0, B.l) when withNormal
+// (B the surface normal). Unit A and B; loops bounded by n (O(n) per call: for very high
+// exponents, tabulate). (n + 1) / 2 pi times the first is what a Phong-prefiltered map holds.
+int envbakeClipToHemisphere(inout vec3 q[6], int count, vec3 axis)
+{{
+    vec3 r[6];
+    int k = 0;
+    for (int i = 0; i < count; ++i) {{
+        vec3 a = q[i];
+        vec3 b = q[(i + 1) % count];
+        float da = dot(a, axis);
+        float db = dot(b, axis);
+        if (da >= 0.0) {{ r[k] = a; k += 1; }}
+        if ((da >= 0.0) != (db >= 0.0)) {{ r[k] = a + (da / (da - db)) * (b - a); k += 1; }}
+    }}
+    for (int i = 0; i < k; ++i) q[i] = r[i];
+    return k;
+}}
+
+float envbakePhongPolygon(vec3 A, int n, bool withNormal, vec3 B, vec3 P, vec3 quad[4])
+{{
+    vec3 q[6];
+    for (int i = 0; i < 4; ++i) q[i] = quad[i] - P;
+    for (int i = 4; i < 6; ++i) q[i] = vec3(0.0, 0.0, 0.0);
+    int count = 4;
+    if (n > 0) count = envbakeClipToHemisphere(q, count, A);
+    if (withNormal && count >= 3) count = envbakeClipToHemisphere(q, count, B);
+    if (count < 3) return 0.0;
+    for (int i = 0; i < count; ++i) q[i] = normalize(q[i]);
+    float omega = 0.0;                        // signed solid angle (Van Oosterom & Strackee)
+    for (int i = 1; i + 1 < count; ++i)
+        omega += 2.0 * atan(dot(q[0], cross(q[i], q[i + 1])),
+                            1.0 + dot(q[0], q[i]) + dot(q[i], q[i + 1]) + dot(q[i + 1], q[0]));
+    float s = omega >= 0.0 ? 1.0 : -1.0;
+    float am[6]; float bm[6]; float c2[6]; float x0[6]; float d0[6]; float x1[6]; float d1[6];
+    float e1[6]; float eA[6]; float eB[6]; float w0[6]; float w1[6];
+    for (int i = 0; i < 6; ++i) {{
+        am[i] = 0.0; bm[i] = 0.0; c2[i] = 0.0; x0[i] = 0.0; d0[i] = 0.0; x1[i] = 0.0;
+        d1[i] = 0.0; e1[i] = 0.0; eA[i] = 0.0; eB[i] = 0.0; w0[i] = 1.0; w1[i] = 1.0;
+    }}
+    for (int i = 0; i < count; ++i) {{
+        vec3 p = q[i];
+        vec3 c = cross(p, q[(i + 1) % count]);
+        float len = length(c);
+        if (len <= 1e-20) continue;
+        vec3 m = c / len;
+        vec3 t = cross(m, p);
+        float theta = atan(len, dot(p, q[(i + 1) % count]));
+        float a = dot(A, p);
+        float b = dot(A, t);
+        am[i] = dot(A, m);
+        bm[i] = dot(B, m);
+        c2[i] = a * a + b * b;
+        x0[i] = a; d0[i] = b;
+        x1[i] = a * cos(theta) + b * sin(theta);
+        d1[i] = -a * sin(theta) + b * cos(theta);
+        e1[i] = a * sin(theta) + b * (1.0 - cos(theta));     // E(1)
+        eA[i] = theta;                                      // E(j - 1), from j = 1
+    }}
+    float tau2 = 0.0;                 // tau_(j-2)
+    float tau1 = abs(omega);          // tau_(j-1)
+    for (int j = 1; j <= n; ++j) {{
+        float edge = 0.0;
+        for (int i = 0; i < count; ++i) edge += am[i] * eA[i];
+        float tau = (float(j - 1) * tau2 + s * edge) / float(j + 1);
+        tau2 = tau1;
+        tau1 = tau;
+        for (int i = 0; i < count; ++i) {{
+            float e = e1[i];
+            if (j > 1) {{
+                w1[i] *= x1[i];
+                w0[i] *= x0[i];
+                e = (float(j - 1) * c2[i] * eB[i] - (w1[i] * d1[i] - w0[i] * d0[i])) / float(j);
+            }}
+            eB[i] = eA[i];
+            eA[i] = e;
+        }}
+    }}
+    if (!withNormal) return max(tau1, 0.0);
+    float edge = 0.0;
+    for (int i = 0; i < count; ++i) edge += bm[i] * eA[i];
+    return max((float(n) * dot(A, B) * tau2 + s * edge) / float(n + 2), 0.0);
+}}
+"""
+
 _HLSL_WORDS = (("sampler2D ltc1, sampler2D ltc2", "Texture2D ltc1, Texture2D ltc2, SamplerState ltcSampler"),
                ("texture(ltc1, uv)", "ltc1.SampleLevel(ltcSampler, uv, 0.0)"),
                ("texture(ltc2, uv)", "ltc2.SampleLevel(ltcSampler, uv, 0.0)"),
@@ -136,15 +224,18 @@ _HLSL_WORDS = (("sampler2D ltc1, sampler2D ltc2", "Texture2D ltc1, Texture2D ltc
 
 def ltc_functions(language="glsl", size=64):
     """GLSL (4.x / ES 3) or HLSL source of the table lookup, Lambert's form factor of a quad
-    and the LTC specular of a quad, as lighting/polygon.py computes them."""
+    and the LTC specular of a quad, as lighting/polygon.py computes them, and Phong over a
+    quad (envbakePhongPolygon), as lighting/phong.py does."""
     src = _LTC_GLSL.format(size=size, scale=repr((size - 1) / size), bias=repr(0.5 / size),
-                           inv_two_pi=repr(1.0 / (2.0 * math.pi)))
+                           inv_two_pi=repr(1.0 / (2.0 * math.pi))) + "\n" + _PHONG_GLSL.format()
     if language == "glsl":
         return src
     src = src.replace("mat3 Minv = mat3(vec3(t1.x, 0.0, t1.y), vec3(0.0, 1.0, 0.0), vec3(t1.z, 0.0, t1.w));",
                       "float3x3 Minv = float3x3(t1.x, 0.0, t1.z, 0.0, 1.0, 0.0, t1.y, 0.0, t1.w);")
     src = src.replace("p[i] = Minv * vec3(dot(d, T1), dot(d, T2), dot(d, N));",
                       "p[i] = mul(Minv, vec3(dot(d, T1), dot(d, T2), dot(d, N)));")
+    src = src.replace("omega += 2.0 * atan(", "omega += 2.0 * atan2(")
+    src = src.replace("float theta = atan(len,", "float theta = atan2(len,")
     for a, b in _HLSL_WORDS:
         src = src.replace(a, b)
     return src

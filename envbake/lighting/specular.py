@@ -550,9 +550,9 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
 
 
 def direct_mip_size(n, m, finest):
-    """The finest energy mip (at least m, at most `finest` and MOMENT_SIZE) a direct level of
-    face n can sum within DIRECT_BUDGET."""
-    top = min(finest, MOMENT_SIZE)
+    """The finest energy mip (at least m, at most 4 m, `finest` and MOMENT_SIZE) a direct
+    level of face n can sum within FINER_BUDGET."""
+    top = min(finest, MOMENT_SIZE, 4 * m)
     while 2 * m <= top and 6 * n * n * 3 * (2 * m) ** 2 <= FINER_BUDGET:
         m *= 2
     return min(m, top)

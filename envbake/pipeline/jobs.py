@@ -16,6 +16,7 @@ from ..errors import UsageError
 from ..io import sh_json
 from ..lighting import harmonics
 from ..lighting.polygon import ltc_shade, polygon_irradiance  # noqa: F401 - the public API
+from ..lighting.phong import phong_polygon, phong_shade  # noqa: F401 - the public API
 
 
 def set_threads(threads):
