@@ -38,7 +38,8 @@ from .progress import level_progress
               help="Size of the LTC tables.")
 @dds_header_option
 @environment_options
-def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, cube_format,
+def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, lobe,
+            phong_exponents, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
             lut_format, multiscatter, cloth, ltc, ltc_size, dds_header, environment):
@@ -76,7 +77,8 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
 
     try:
         envbake.bake(list(inputs), target, format=container, size=size, levels=levels,
-                     samples=samples, source_size=source_size, clamp=clamp,
+                     samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
+                     phong_exponents=phong_exponents,
                      irradiance_size=irradiance_size, irradiance_method=irradiance_method,
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
                      lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,

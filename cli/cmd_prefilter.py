@@ -1,6 +1,17 @@
 """envbake prefilter: the GGX-prefiltered specular mip chain."""
 import click
 
+
+def exponent_list(text):
+    """--phong-exponents: comma-separated positive numbers."""
+    try:
+        values = [float(x) for x in str(text).split(",") if x.strip()]
+    except ValueError:
+        raise click.BadParameter(f"{text!r}: give numbers separated by commas, e.g. 2048,512,128")
+    if not values or not all(v > 0 for v in values):
+        raise click.BadParameter(f"{text!r}: exponents are above 0")
+    return values
+
 from .options import (cube_format_option, dds_header_option, environment_options,
                       file_attributes, load, output_option, output_path, say_written, size_option)
 
@@ -16,6 +27,12 @@ def prefilter_options(f):
                     name="--source-size"),
         click.option("--clamp", type=click.FloatRange(min=0, min_open=True), default=None,
                      metavar="LUMINANCE", help="Clamp source luminance first (opt-in; off by default)."),
+        click.option("--lobe", type=click.Choice(["ggx", "phong"]), default="ggx", show_default=True,
+                     help="ggx: level i holds roughness i/(L-1); phong: the normalised Phong lobe "
+                          "(r.l)^n of exponent n_i, every level (cmft's phongbrdf mapping)."),
+        click.option("--phong-exponents", type=exponent_list, default=None, metavar="N0,N1,...",
+                     help="With --lobe phong: one exponent per level (default 2^(10 (1 - i/(L-1)) + 1): "
+                          "2048, 512, ... 2 at 6 levels)."),
     ]):
         f = opt(f)
     return f
@@ -28,10 +45,10 @@ def prefilter_options(f):
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(inputs, output, size, levels, samples, source_size, clamp, format_, bc6h_quality,
-            dds_header,
-            environment):
-    """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2.
+def command(inputs, output, size, levels, samples, source_size, clamp, lobe, phong_exponents,
+            format_, bc6h_quality, dds_header, environment):
+    """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2
+    (--lobe phong: Phong's normalised (r.l)^n, n_i per level).
 
     Without -o, writes <IN's name>_specular.dds in the current directory. Several inputs make
     a cube-map array (DDS) or a multi-part OpenEXR file, named with -o.
@@ -40,10 +57,11 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
       $ envbake prefilter --levels 5 sky.exr
       $ envbake prefilter sky.exr -o out/specular.dds
       $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --format rgb9e5
+      $ envbake prefilter sky.exr --lobe phong --phong-exponents 1024,256,64,16,4,1
     """
     import envbake
     from envbake.pipeline.outputs import lattice_for, write_cube
-    from envbake.lighting.specular import default_levels, roughness_of_levels
+    from envbake.lighting.specular import chain_description, default_levels
     from .progress import level_progress
     levels = default_levels(size) if levels is None else levels
     target = output_path(output, inputs, "specular", ".dds")
@@ -54,15 +72,14 @@ def command(inputs, output, size, levels, samples, source_size, clamp, format_, 
         try:
             cubes.append(envbake.prefilter(env, size=size, levels=levels, samples=samples,
                                            source_size=source_size, clamp=clamp, progress=bar,
-                                           lattice=lattice_for(target)))
+                                           lattice=lattice_for(target), lobe=lobe,
+                                           phong_exponents=phong_exponents))
         finally:
             if bar:
                 bar.close()
-    roughness = roughness_of_levels(levels)
-    attributes = {"envbake:version": envbake.__version__,
-                  "envbake:kind": "GGX prefiltered specular (split-sum first factor)",
-                  "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness),
-                  "envbake:alpha": "perceptual roughness squared", **file_attributes(environment)}
+    described, _ = chain_description(levels, lobe, phong_exponents, size)
+    attributes = {"envbake:version": envbake.__version__, **described,
+                  **file_attributes(environment)}
     write_cube(target, cubes, format_, dds_header, attributes,
                [{"envbake:source": p} for p in inputs], lattice=lattice_for(target),
                bc6h_quality=bc6h_quality)

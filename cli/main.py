@@ -144,11 +144,39 @@ def cli(ctx, threads, quiet, verbose):
             pass
 
 
+def _after_command(ctx, param, value):
+    """--threads, -q and -v given after the command name (`envbake bake IN -q`): the same as
+    before it."""
+    root = ctx.find_root()
+    root.ensure_object(dict)
+    obj = root.obj
+    if param.name == "threads" and value is not None:
+        obj["threads"] = value
+        set_threads(value)
+    elif param.name == "quiet" and value:
+        obj["quiet"] = True
+    elif param.name == "verbose" and value:
+        obj["verbose"] = obj.get("verbose", 0) + value
+    _configure_logging(obj.get("quiet", False), obj.get("verbose", 0))
+
+
+GLOBAL_AFTER = [
+    click.Option(["--threads"], type=click.IntRange(1, 1024), default=None, expose_value=False,
+                 callback=_after_command, help="As before the command: worker threads."),
+    click.Option(["-q", "--quiet"], is_flag=True, expose_value=False, callback=_after_command,
+                 help="As before the command: only errors on stderr."),
+    click.Option(["-v", "--verbose"], count=True, expose_value=False, callback=_after_command,
+                 help="As before the command: more messages, tracebacks."),
+]
+
+
 def _register():
     from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_ltc, cmd_lut,
                    cmd_prefilter, cmd_preview, cmd_sh)
     for module in (cmd_info, cmd_convert, cmd_sh, cmd_irradiance, cmd_prefilter, cmd_lut, cmd_ltc,
                    cmd_bake, cmd_preview, cmd_check):
+        names = {opt for p in module.command.params for opt in p.opts}
+        module.command.params.extend(o for o in GLOBAL_AFTER if not names & set(o.opts))
         cli.add_command(module.command)
 
 

@@ -208,6 +208,18 @@ def prefilter_brute_force(kind, pixels, out_dirs, alpha, chunk=256):
     return out.reshape(out_dirs.shape)
 
 
+def phong_brute_force(kind, pixels, out_dirs, exponent, chunk=256):
+    """SPEC.md's Phong level summed over every source texel: sum L (r.l)+^n omega /
+    sum (r.l)+^n omega, for each direction r of out_dirs."""
+    d, omega, L = source_texels(kind, pixels)
+    r = out_dirs.reshape(-1, 3)
+    out = np.empty((r.shape[0], 3))
+    for s in range(0, r.shape[0], chunk):
+        w = np.maximum(r[s:s + chunk] @ d.T, 0) ** exponent * omega
+        out[s:s + chunk] = (w @ L) / w.sum(1, keepdims=True)
+    return out.reshape(out_dirs.shape)
+
+
 def charlie_dfg(size, n_theta=2048, n_phi=256):
     """The sheen term per texel centre: integral of D_charlie(h) V_neubelt NoL dl, written in
     h: 4 VoH dh, on a midpoint grid over the hemisphere of h (phi in [0, pi], doubled)."""

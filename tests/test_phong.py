@@ -106,3 +106,78 @@ def test_bad_exponents_are_refused():
     for bad in (-1, 2.5, 10001):
         with pytest.raises(ValueError):
             envbake.phong_polygon(quad, [0, 0, 1], bad)
+
+
+# --------------------------------------------------------------------------- --lobe phong
+
+def _sky_with_sun():
+    from test_prefilter import _sky_sun
+    return _sky_sun(256)
+
+
+def test_phong_chain_white_furnace():
+    from envbake.sphere.environment import Environment
+    env = Environment("latlong", np.full((64, 128, 3), 2.5, np.float32))
+    for level in envbake.prefilter(env, size=32, lobe="phong"):
+        np.testing.assert_allclose(level, 2.5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("source", ["sky", "forest"])
+def test_phong_levels_against_brute_force(source, tmp_path_factory):
+    """Every level (level 0 included: n = 2048) within 1% mean of the definition summed over
+    every source texel (tests/naive.py), on the sky with a 30,000x sun and a photographed
+    HDRI; the default exponents are cmft's phongbrdf mapping."""
+    from envbake.lighting.specular import phong_exponents
+    from envbake.sphere.environment import Environment
+    from envbake.sphere.geometry import cube_directions
+    from envbake.audit.measure import relative_errors
+    if source == "sky":
+        env = Environment("latlong", _sky_with_sun())
+    else:
+        from clients import real_hdri
+        env = envbake.load_environment(real_hdri(tmp_path_factory, "forest"))
+    chain = envbake.prefilter(env, size=64, lobe="phong")
+    exponents = phong_exponents(len(chain))
+    assert exponents[0] == 2048 and exponents[-1] == 2 and len(chain) == 4
+    w = np.array([0.2126, 0.7152, 0.0722])
+    for level, n in enumerate(exponents):
+        m = chain[level].shape[1]
+        dirs = cube_directions(m).reshape(-1, 3)[::7]
+        ref = naive.phong_brute_force(env.kind, env.pixels, dirs, n, chunk=32)
+        error = relative_errors(chain[level].reshape(-1, 3)[::7].astype(np.float64), ref, w).mean()
+        assert error < 0.01, (source, level, n, error)
+
+
+def test_phong_bake_passes_check_and_a_ggx_check_names_it(tmp_path, run):
+    from conftest import DATA
+    out = tmp_path / "phong"
+    r = run("bake", f"{DATA}/sky_sun.hdr", "-o", out, "--size", "32", "--lobe", "phong",
+            "--phong-exponents", "400,100,25", "-q")
+    assert r.exit_code == 0, r.output
+    import json
+    record = [o for o in json.loads((out / "manifest.json").read_text())["outputs"]
+              if o["kind"] == "specular"][0]
+    assert record["lobe"] == "phong" and [lv["exponent"] for lv in record["levels"]] == [400, 100, 25]
+    result = envbake.check(str(out), f"{DATA}/sky_sun.hdr", kind="specular")
+    assert result.passed, [(f.level, f.mean) for f in result.figures]
+    assert [f.label for f in result.figures] == ["n = 400", "n = 100", "n = 25"]
+    # the same chain judged as a GGX file (no manifest): fails, and the lobe is named
+    default = tmp_path / "default"
+    assert run("bake", f"{DATA}/sky_sun.hdr", "-o", default, "--size", "32", "--lobe", "phong",
+               "-q").exit_code == 0
+    result = envbake.check(str(default / "specular.dds"), f"{DATA}/sky_sun.hdr", kind="specular")
+    assert not result.passed
+    assert any(f.options == "--lobe phong" for f in result.findings), result.findings
+
+
+def test_phong_options_are_checked(tmp_path, run):
+    from conftest import DATA
+    r = run("prefilter", f"{DATA}/sky_sun.hdr", "-o", tmp_path / "s.dds", "--size", "32",
+            "--lobe", "phong", "--phong-exponents", "10,5")
+    assert r.exit_code == 2 and "one per level" in r.stderr
+    r = run("prefilter", f"{DATA}/sky_sun.hdr", "-o", tmp_path / "s.dds", "--phong-exponents", "10,5")
+    assert r.exit_code == 2 and "--lobe phong" in r.stderr
+    r = run("prefilter", f"{DATA}/sky_sun.hdr", "-o", tmp_path / "s.dds", "--lobe", "phong",
+            "--phong-exponents", "a,b")
+    assert r.exit_code == 2
+    assert not (tmp_path / "s.dds").exists()

@@ -88,6 +88,7 @@ class BakeFile:
     cube: int = 0        # which cube of an array (or object of an SH array)
     multiscatter: bool = False
     sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH
+    exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
 
 
 # --------------------------------------------------------------------------- what the bake holds
@@ -113,7 +114,8 @@ def _manifest_files(folder, source):
         kind = MANIFEST_KINDS[out["kind"]]
         files.append(BakeFile(os.path.join(folder, out["file"]), out["file"], kind, cube,
                               bool(out.get("multiscatter", False)),
-                              _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None))
+                              _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None,
+                              _phong_of(out, path) if kind == "specular" else None))
     if not files:
         raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
     return files
@@ -131,6 +133,16 @@ def _sh_of_irradiance(record, records, cube, path):
     except (IndexError, KeyError, TypeError, ValueError):
         raise InputError(f"{path}: the irradiance map is made from SH but the SH record's bands "
                          "or window is missing") from None
+
+
+def _phong_of(record, path):
+    """The exponents of a Phong bake's levels (manifest: "lobe": "phong"), or None."""
+    if record.get("lobe", "ggx") != "phong":
+        return None
+    try:
+        return [float(level["exponent"]) for level in record["levels"]]
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{path}: a Phong specular record without an exponent per level") from None
 
 
 def _cube_of_source(sources, source):
@@ -224,8 +236,8 @@ class Reference:
             self._level0[n, lattice] = reference.level0(self.env, n, lattice)
         return self._level0[n, lattice]
 
-    def specular(self, dirs, alpha):
-        return reference.specular(self._texels, dirs, alpha)
+    def specular(self, dirs, alpha, exponent=0):
+        return reference.specular(self._texels, dirs, alpha, exponent)
 
     def irradiance(self, dirs, sh=None):
         """E/pi at `dirs`: exact, or with sh = (bands, window) band-limited as an SH bake
@@ -243,10 +255,20 @@ def specular_figures(f, levels, lattice, ref, samples):
         index = sample_texels(n, samples, level)
         dirs = texel_directions(index, n, lattice)
         values = faces.reshape(-1, 3)[index].astype(np.float64)
-        r = level_roughness("envbake", level, len(levels))
-        expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64) if level == 0
-                    else ref.specular(dirs, r * r))
-        rows.append(LevelFigure(f.name, "specular", level, n, f"{r:.3g}",
+        if f.exponents is not None:            # a Phong bake: every level is a lobe
+            if len(f.exponents) != len(levels):
+                raise InputError(f"{f.path}: {len(levels)} levels, but the manifest gives "
+                                 f"{len(f.exponents)} Phong exponents")
+            expected = ref.specular(dirs, 0.0, f.exponents[level])
+            label = f"n = {f.exponents[level]:g}"
+            kind = "specular phong"
+        else:
+            r = level_roughness("envbake", level, len(levels))
+            expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64)
+                        if level == 0 else ref.specular(dirs, r * r))
+            label = f"{r:.3g}"
+            kind = "specular"
+        rows.append(LevelFigure(f.name, kind, level, n, label,
                                 *summarise(relative_errors(values, expected, ref.weights)), len(index)))
     return rows
 

@@ -21,6 +21,7 @@ import numpy as np
 from ..lighting.lut import multiscatter_layout
 from ..lighting.harmonics import auto_window, irradiance_coefficients, project
 from ..lighting.roughness import MAPPINGS, level_roughness
+from ..lighting.specular import phong_exponents
 from ..sphere import frames
 from ..sphere.geometry import FACE_NAMES, cube_directions, texel_directions
 from ..sphere.resample import Source, to_cube
@@ -162,18 +163,28 @@ def roughness_mapping(f, levels, lattice, ref, samples, s, k):
         texels.append((level, faces.reshape(-1, 3)[index].astype(np.float64),
                        texel_directions(index, n, lattice) @ s.T))
     scores = {}
-    for mapping in MAPPINGS:
+    exponents = phong_exponents(len(levels))
+    for mapping in (*MAPPINGS, "phong"):
         errors = []
         for level, values, dirs in texels:
-            r = level_roughness(mapping, level, len(levels))
-            errors.append(mean_error(values, k * ref.specular(dirs, r * r), weights))
+            if mapping == "phong":          # Phong's own lobes, not a GGX match of them
+                expected = ref.specular(dirs, 0.0, exponents[level])
+            else:
+                r = level_roughness(mapping, level, len(levels))
+                expected = ref.specular(dirs, r * r)
+            errors.append(mean_error(values, k * expected, weights))
         scores[mapping] = (float(np.mean(errors)), float(np.max(errors)))
     best = min(scores, key=lambda m: scores[m][0])
     mean, worst = scores[best]
-    return Finding(f.name, "roughness", f"roughness per level: {MAPPINGS[best]}; levels 1+ "
-                   f"mean error {mean:.2f}%, worst level {worst:.2f}% (envbake's mapping: "
-                   f"{scores['envbake'][0]:.2f}%)", "" if best == "envbake" else None, mean,
-                   best == "envbake")
+    words = PHONG_WORDS if best == "phong" else f"roughness per level: {MAPPINGS[best]}"
+    options = "" if best == "envbake" else ("--lobe phong" if best == "phong" else None)
+    return Finding(f.name, "roughness", f"{words}; levels 1+ mean error {mean:.2f}%, worst "
+                   f"level {worst:.2f}% (envbake's mapping: {scores['envbake'][0]:.2f}%)",
+                   options, mean, best == "envbake")
+
+
+PHONG_WORDS = ("Phong lobes, level i the normalised (r.l)^n with cmft's phongbrdf exponents "
+               "n = 2^(10 (1 - i/(L-1)) + 1)")
 
 
 # --------------------------------------------------------------------------- SH

@@ -4,8 +4,9 @@ the baker computes them: no hot/residual split, no points, trees, splats or samp
 - Specular level 0: the source area-resampled onto the file's lattice (sphere/resample.py's
   to_cube, with 8 x 8 bilinear sub-samples a texel where the baker uses 4 x 4); to_cube is
   tested against tests/naive.py's numpy area average.
-- Specular level i >= 1, alpha = r_i^2: the definition summed over the source's own texels,
-  each at its centre with its solid angle,
+- Specular level i >= 1, alpha = r_i^2 (or every level of a Phong bake, with (r.l)+^n_i in
+  place of D(h)(r.l)+): the definition summed over the source's own texels, each at its
+  centre with its solid angle,
 
       +------------------------------------------------------+
       |             sum_j L_j omega_j D(h_j) (r.w_j)+        |
@@ -85,9 +86,9 @@ class SourceTexels:
                                  omega[:, None].astype(np.float64)], axis=1)
         return (angle, np.ascontiguousarray(dirs.T), np.ascontiguousarray(energy.T), img, kind)
 
-    def points_for(self, alpha):
+    def points_for(self, alpha, exponent=0):
         """(directions (3, N), (L omega, omega) (4, N)) with texels under the lobe / 16."""
-        limit = lobe_width(alpha) / TEXELS_PER_LOBE
+        limit = lobe_width(alpha, exponent) / TEXELS_PER_LOBE
         k = 0
         while True:
             nxt = self._level(k + 1)
@@ -98,7 +99,9 @@ class SourceTexels:
         return dirs, energy
 
 
-def specular(texels, dirs, alpha):
-    """P(r) at world directions `dirs` (K, 3) by the direct sum over the source's texels."""
-    src_dirs, energy = texels.points_for(alpha)
-    return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, energy, alpha)
+def specular(texels, dirs, alpha, exponent=0):
+    """P(r) at world directions `dirs` (K, 3) by the direct sum over the source's texels:
+    GGX's lobe at alpha, or with exponent n > 0 Phong's (r.l)+^n (SPEC.md, --lobe phong)."""
+    src_dirs, energy = texels.points_for(alpha, exponent)
+    return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, energy, alpha,
+                      float(exponent))

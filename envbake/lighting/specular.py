@@ -61,7 +61,7 @@ from numba import njit, prange
 
 from .brdf import d_ggx
 from .colour import luminance_weights
-from .roughness import level_roughness
+from .roughness import CMFT_GLOSS_BIAS, CMFT_GLOSS_SCALE, level_roughness
 from ..config import MAX_SIZE, NJIT, NJIT_FAST, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
 from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_solid_angles,
@@ -74,6 +74,7 @@ HOT_RATIO = 8.0         # texels brighter than this times the mean luminance are
 MIN_HOT_RATIO = 0.05    # ... or, in mostly dark scenes, than MEDIAN_RATIO x the median (split_hot),
 MEDIAN_RATIO = 8.0     # but never below MIN_HOT_RATIO x the mean
 MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
+LOBES = ("ggx", "phong")
 DEFAULT_SAMPLES = 128   # per texel of a sampled level (error ~1/sqrt(samples))
 LEVEL0_SAMPLES = 4      # sub-samples per texel side at least, for an area-exact level 0
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
@@ -99,8 +100,11 @@ def roughness_of_levels(levels):
     return [level_roughness("envbake", i, levels) for i in range(levels)]
 
 
-def normalisation(alpha, steps=200000):
-    """C(alpha) = integral of D(h) (n.l)+ dl over the sphere (see the module docstring)."""
+def normalisation(alpha, steps=200000, exponent=0):
+    """C(alpha) = integral of D(h) (n.l)+ dl over the sphere (see the module docstring);
+    for Phong's lobe (exponent n > 0), integral of (r.l)+^n dl = 2 pi / (n + 1)."""
+    if exponent > 0:
+        return 2.0 * math.pi / (exponent + 1.0)
     a2 = alpha * alpha
     u_max = 1.0 / (1.0 + a2)
     u = (np.arange(steps) + 0.5) / steps * u_max
@@ -108,13 +112,22 @@ def normalisation(alpha, steps=200000):
     return float(4.0 * np.mean(2.0 * c - 1.0) * u_max)
 
 
-def sample_set(alpha, samples, source_size, top_lod):
-    """Tangent-frame light directions (M, 3), their n.l (M,) and source lods (M,) of the
-    Hammersley samples of GGX with n.l > 0."""
+def sample_set(alpha, samples, source_size, top_lod, exponent=0):
+    """Tangent-frame light directions (M, 3), their weights (M,) and source lods (M,) of the
+    Hammersley samples: of GGX with n.l > 0 (weight n.l), or with exponent n > 0 of Phong's
+    lobe itself, cos(theta) = u^(1/(n+1)), pdf (n+1)/(2 pi) cos^n (weight 1)."""
     omega_p = 4.0 * math.pi / (6.0 * source_size * source_size)
     dirs, nol, lod = [], [], []
     for k in range(samples):
         u1, u2 = hammersley(k, samples)
+        if exponent > 0:
+            c = u1 ** (1.0 / (exponent + 1.0))
+            sin_t = math.sqrt(max(0.0, 1.0 - c * c))
+            pdf = (exponent + 1.0) / (2.0 * math.pi) * c ** exponent
+            lod.append(min(max(0.5 * math.log2(1.0 / (samples * pdf) / omega_p) + LOD_BIAS, 0.0), top_lod))
+            dirs.append((sin_t * math.cos(2.0 * math.pi * u2), sin_t * math.sin(2.0 * math.pi * u2), c))
+            nol.append(1.0)
+            continue
         hx, hy, hz = sample_ggx_half_vector(u1, u2, alpha)
         lz = 2.0 * hz * hz - 1.0                          # l = 2 (n.h) h - n
         if lz <= 0.0:
@@ -241,11 +254,35 @@ def tangent_frame(x, y, z):
     return (1.0 + sign * x * x * a, sign * b, -sign * x), (b, sign + y * y * a, -y)
 
 
+@njit(**NJIT)
+def phong_weight(c, exponent):
+    """c^n, for a whole n by repeated squaring (a few multiplies where pow costs tens of
+    cycles)."""
+    n = int(exponent)
+    if n != exponent or n > 1 << 20:
+        return c ** exponent
+    result = 1.0
+    while n > 0:
+        if n & 1:
+            result *= c
+        c *= c
+        n >>= 1
+    return result
+
+
+@njit(**NJIT)
+def phong_floor(exponent):
+    """The cosine below which (r.l)^n is dropped: the lobe outside it holds less than 1e-6 of
+    the lobe's integral (2 pi c^n <= 1e-6 x 2 pi / (n + 1))."""
+    return math.exp(math.log(1e-6 / (exponent + 1.0)) / exponent)
+
+
 @njit(**NJIT_FAST)
-def lobe_sum(rx, ry, rz, dirs, values, alpha):
+def lobe_sum(rx, ry, rz, dirs, values, alpha, exponent=0.0):
     """sum_j values_j D(h_j) (r.w_j)+ over directions w_j (dirs (3, N)), for the four rows of
     values (4, N), each up to the constant factor alpha^2/pi of D: with NoH^2 = (1 + r.w)/2,
-    D(h)(r.w)+ = alpha^2/pi (r.w)+ / (NoH^2 (alpha^2 - 1) + 1)^2."""
+    D(h)(r.w)+ = alpha^2/pi (r.w)+ / (NoH^2 (alpha^2 - 1) + 1)^2; with exponent n > 0, Phong's
+    (r.w)+^n instead."""
     a2 = alpha * alpha
     s0 = 0.0
     s1 = 0.0
@@ -253,6 +290,18 @@ def lobe_sum(rx, ry, rz, dirs, values, alpha):
     s3 = 0.0
     x, y, z = dirs[0], dirs[1], dirs[2]
     v0, v1, v2, v3 = values[0], values[1], values[2], values[3]
+    if exponent > 0.0:
+        floor = phong_floor(exponent)
+        for p in range(x.shape[0]):
+            c = rx * x[p] + ry * y[p] + rz * z[p]
+            if c <= floor:
+                continue
+            w = phong_weight(c, exponent)
+            s0 += v0[p] * w
+            s1 += v1[p] * w
+            s2 += v2[p] * w
+            s3 += v3[p] * w
+        return s0, s1, s2, s3
     for p in range(x.shape[0]):
         c = max(rx * x[p] + ry * y[p] + rz * z[p], 0.0)
         f = 0.5 * (1.0 + c) * (a2 - 1.0) + 1.0
@@ -265,16 +314,17 @@ def lobe_sum(rx, ry, rz, dirs, values, alpha):
 
 
 @njit(**NJIT)
-def _node_term(rx, ry, rz, n_dirs, n_energy, k, alpha):
+def _node_term(rx, ry, rz, n_dirs, n_energy, k, alpha, exponent):
     c = rx * n_dirs[k, 0] + ry * n_dirs[k, 1] + rz * n_dirs[k, 2]
     if c <= 0.0:
         return 0.0, 0.0, 0.0
-    w = d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
+    w = phong_weight(c, exponent) if exponent > 0.0 else d_ggx(math.sqrt(0.5 * (1.0 + c)), alpha) * c
     return n_energy[k, 0] * w, n_energy[k, 1] * w, n_energy[k, 2] * w
 
 
 @njit(**NJIT)
-def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack, alpha):
+def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack, alpha,
+            exponent=0.0):
     """The hot points' part at r, sum_j E_j D(h_j)(r.w_j)+ (energies already divided by
     C(alpha)), over the tree of Split.hot_tree: from each top node down, a node whose
     direction is farther from r than its opening angle (cosine n_cos_open) adds its aggregate,
@@ -283,19 +333,27 @@ def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stac
     h0 = 0.0
     h1 = 0.0
     h2 = 0.0
+    # Phong's lobe is dropped below the cosine phong_floor: a node farther than that plus its
+    # opening angle (which exceeds its radius) holds nothing of it
+    floor = phong_floor(exponent) if exponent > 0.0 else -2.0
+    sin_floor = math.sqrt(max(0.0, 1.0 - floor * floor))
     for root in range(top, n_dirs.shape[0]):
         stack[0] = root
         depth = 1
         while depth > 0:
             depth -= 1
             k = stack[depth]
-            if n_first[k] >= 0 and (rx * n_dirs[k, 0] + ry * n_dirs[k, 1] + rz * n_dirs[k, 2]
-                                    >= n_cos_open[k]):
+            c = rx * n_dirs[k, 0] + ry * n_dirs[k, 1] + rz * n_dirs[k, 2]
+            if floor > -1.0:
+                co = n_cos_open[k]
+                if co > -1.0 and c < floor * co - sin_floor * math.sqrt(max(0.0, 1.0 - co * co)):
+                    continue
+            if n_first[k] >= 0 and c >= n_cos_open[k]:
                 for child in range(n_first[k], n_last[k]):
                     stack[depth] = child
                     depth += 1
             else:
-                t0, t1, t2 = _node_term(rx, ry, rz, n_dirs, n_energy, k, alpha)
+                t0, t1, t2 = _node_term(rx, ry, rz, n_dirs, n_energy, k, alpha, exponent)
                 h0 += t0
                 h1 += t1
                 h2 += t2
@@ -304,7 +362,8 @@ def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stac
 
 @njit(**NJIT_PARALLEL)
 def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
-                     n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha):
+                     n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha,
+                     exponent):
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
     nsamples = s_dirs.shape[0]
@@ -330,7 +389,7 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
                 a1 += cg * s_nol[k]
                 a2 += cb * s_nol[k]
             h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
-                                 stack, alpha)
+                                 stack, alpha, exponent)
             out[fj // n, j, i, 0] = a0 / wsum + h0
             out[fj // n, j, i, 1] = a1 / wsum + h1
             out[fj // n, j, i, 2] = a2 / wsum + h2
@@ -338,39 +397,43 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
 
 
 @njit(**NJIT_PARALLEL)
-def _direct_at(dirs, src_dirs, src_energy, alpha):
+def _direct_at(dirs, src_dirs, src_energy, alpha, exponent=0.0):
     """P(r) at each of `dirs` (K, 3) summed over source points (src_dirs (3, N)): sum L_j
     omega_j w_j / sum omega_j w_j with w_j = D(h_j)(r.w_j)+ (src_energy rows: L omega,
     omega)."""
     out = np.empty((dirs.shape[0], 3))
     for k in prange(dirs.shape[0]):
-        a0, a1, a2, wsum = lobe_sum(dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy, alpha)
+        a0, a1, a2, wsum = lobe_sum(dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy,
+                                    alpha, exponent)
         out[k, 0] = a0 / wsum
         out[k, 1] = a1 / wsum
         out[k, 2] = a2 / wsum
     return out
 
 
-def lobe_width(alpha):
+def lobe_width(alpha, exponent=0):
     """Angle from r at which D(h)(r.l) falls to half its peak: about 1.29 alpha for small
-    alpha (tan theta_h = 0.64 alpha, theta_l = 2 theta_h), 60 degrees at alpha = 1."""
+    alpha (tan theta_h = 0.64 alpha, theta_l = 2 theta_h), 60 degrees at alpha = 1; for
+    Phong's (r.l)^n, acos(2^(-1/n)) (about sqrt(2 ln 2 / n))."""
+    if exponent > 0:
+        return min(math.acos(2.0 ** (-1.0 / exponent)), math.pi / 3)
     return min(2.0 * math.atan(0.6436 * alpha), math.pi / 3)
 
 
-def direct_source_size(alpha):
+def direct_source_size(alpha, exponent=0):
     """Face size m of the coarsest mip whose texels (2/m radians) are at most 1/3 of the lobe
     width across: with each texel's energy at its luminance-weighted centre (energy_mips),
     levels r >= 0.4 measured within 0.12% of the brute force on the 18 photographed HDRIs."""
-    return 2 ** math.ceil(math.log2(DIRECT_TEXELS_PER_LOBE / lobe_width(alpha)))
+    return 2 ** math.ceil(math.log2(DIRECT_TEXELS_PER_LOBE / lobe_width(alpha, exponent)))
 
 
 # --------------------------------------------------------------------------- orchestration
 
-def level_method(n, alpha, source_size):
+def level_method(n, alpha, source_size, exponent=0):
     """(direct, m): whether a level of face n sums the m-face mip of the source directly
     (wide lobes, where that is cheap: 6 n^2 x 6 m^2 / 2 pairs within DIRECT_BUDGET) or
     importance-samples the source pyramid (narrow lobes)."""
-    m = min(direct_source_size(alpha), source_size)
+    m = min(direct_source_size(alpha, exponent), source_size)
     return 6 * n * n * 3 * m * m <= DIRECT_BUDGET, m
 
 
@@ -434,13 +497,14 @@ class Split:
             self._mips = energy_mips(faces, self.weights, [1 << k for k in range(13)])
         return self._mips[m]
 
-    def points(self, alpha):
-        """Hot points merged into clusters much smaller than the lobe (alpha/8 across),
-        energies divided by C(alpha)."""
-        dirs, energy = cluster_points(self.hot_dirs, self.hot_energy, self.weights, alpha / 8.0)
-        return dirs, energy / normalisation(alpha)
+    def points(self, alpha, exponent=0):
+        """Hot points merged into clusters much smaller than the lobe (a tenth of its width
+        across, alpha/8 for GGX), energies divided by C(alpha)."""
+        dirs, energy = cluster_points(self.hot_dirs, self.hot_energy, self.weights,
+                                      lobe_width(alpha, exponent) / 10.0)
+        return dirs, energy / normalisation(alpha, exponent=exponent)
 
-    def hot_tree(self, alpha, near=NEAR_LOBES):
+    def hot_tree(self, alpha, near=NEAR_LOBES, exponent=0):
         """The clusters of points() in a tree for hot_sum: (node directions, energies, cosine
         of the opening angle, first and last child, index of the first top node, the stack
         size a walk needs). Leaves are the clusters; each level above groups the one below into
@@ -449,8 +513,8 @@ class Split:
         widths and than OPENING times its radius, each plus its radius (the error is second
         order in radius/distance and falls on the far nodes' small part); nearer, its children
         count. near = inf: every cluster one by one."""
-        dirs, energy = self.points(alpha)
-        return point_tree(dirs, energy, self.weights, alpha, near)
+        dirs, energy = self.points(alpha, exponent)
+        return point_tree(dirs, energy, self.weights, lobe_width(alpha, exponent), near)
 
 
 def no_points():
@@ -459,14 +523,14 @@ def no_points():
     return z, z.copy(), np.zeros(0), np.zeros(0, np.int64), np.zeros(0, np.int64), 0, 1
 
 
-def point_tree(dirs, energy, weights, alpha, near=NEAR_LOBES):
-    """Split.hot_tree of points (dirs, energy)."""
+def point_tree(dirs, energy, weights, width, near=NEAR_LOBES):
+    """Split.hot_tree of points (dirs, energy) for a lobe `width` radians wide."""
     count = len(dirs)
     if count == 0:
         return no_points()
     levels = [[dirs, energy, np.zeros(count), np.full(count, -1), np.full(count, -1)]]
     if math.isfinite(near):
-        cell = near * lobe_width(alpha) / 6.0
+        cell = near * width / 6.0
         offset = 0
         while len(levels[-1][0]) > 6 and cell < 4.0:
             child = levels[-1]
@@ -485,7 +549,7 @@ def point_tree(dirs, energy, weights, alpha, near=NEAR_LOBES):
             offset += len(child[0])
             levels.append([d, e, radius, last - counts, last])
     n_dirs, n_energy, radius, first, last = (np.concatenate(column) for column in zip(*levels))
-    opening = np.maximum(near * lobe_width(alpha), OPENING * radius) + radius
+    opening = np.maximum(near * width, OPENING * radius) + radius
     cos_open = np.where(opening >= math.pi, -2.0, np.cos(np.minimum(opening, math.pi)))
     children = int(max(1, (last - first).max(initial=0)))
     return (np.ascontiguousarray(n_dirs), np.ascontiguousarray(n_energy), cos_open,
@@ -524,26 +588,28 @@ def check_prefilter_options(env, size, levels, samples, source_size):
     return levels, samples, source_size
 
 
-def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress=None, level=0):
-    """One level of face n at alpha: direct sums over an energy mip of the whole environment
-    for wide lobes, filtered importance sampling of the residual pyramid plus the hot points
-    for narrow ones."""
+def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress=None, level=0,
+                   exponent=0):
+    """One level of face n at alpha (or of Phong's exponent): direct sums over an energy mip
+    of the whole environment for wide lobes, filtered importance sampling of the residual
+    pyramid plus the hot points for narrow ones."""
     code = lattice_code(lattice)
-    direct, m = level_method(n, alpha, source_size)
+    direct, m = level_method(n, alpha, source_size, exponent)
     if direct:
         src_dirs, src = split.mip_points(direct_mip_size(n, m, split.full.shape[1]))
     else:
-        s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size, float(len(split.pyramid) - 1))
-        tree = split.hot_tree(alpha)
+        s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size,
+                                          float(len(split.pyramid) - 1), exponent)
+        tree = split.hot_tree(alpha, exponent=exponent)
     faces = []
     for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
         if direct:
             dirs = texel_directions(np.arange(face * n * n, (face + 1) * n * n), n, lattice)
-            faces.append(_direct_at(dirs, src_dirs, src, alpha).astype(np.float32)
+            faces.append(_direct_at(dirs, src_dirs, src, alpha, float(exponent)).astype(np.float32)
                          .reshape(1, n, n, 3))
         else:
             faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
-                                          *tree, alpha))
+                                          *tree, alpha, float(exponent)))
         if progress:
             progress(level, face + 1, 6)
     return np.concatenate(faces)
@@ -558,23 +624,76 @@ def direct_mip_size(n, m, finest):
     return min(m, top)
 
 
+def phong_exponents(levels):
+    """cmft's `phongbrdf` mapping (SPEC.md): level i of L holds exponent 2^(10 g + 1),
+    g = 1 - i/(L-1) (2048 at level 0, 2 at the last)."""
+    return [float(2.0 ** (CMFT_GLOSS_SCALE * (1.0 - (i / (levels - 1) if levels > 1 else 0.0))
+                          + CMFT_GLOSS_BIAS)) for i in range(levels)]
+
+
+def check_lobe(lobe, exponents, levels):
+    """(lobe, exponents per level or None) checked: 'ggx', or 'phong' with `exponents`
+    (default phong_exponents) of positive values, one per level."""
+    if lobe not in LOBES:
+        raise UsageError(f"--lobe {lobe!r}: use one of {', '.join(LOBES)}")
+    if lobe == "ggx":
+        if exponents is not None:
+            raise UsageError("--phong-exponents goes with --lobe phong")
+        return lobe, None
+    exponents = phong_exponents(levels) if exponents is None else [float(n) for n in exponents]
+    if len(exponents) != levels or not all(0 < n <= 1e6 for n in exponents):
+        raise UsageError(f"--phong-exponents: {levels} exponents above 0 (at most 1e6), one per "
+                         f"level, not {','.join(f'{n:g}' for n in exponents)}")
+    return lobe, exponents
+
+
 def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, source_size=None,
-                          clamp=None, progress=None, lattice="gl", roughness=None):
+                          clamp=None, progress=None, lattice="gl", roughness=None, lobe="ggx",
+                          exponents=None):
     """The specular mip chain of `env` in the world frame: a list of (6, n, n, 3) float32 on
     `lattice`, level i holding perceptual roughness i/(L-1) (or roughness[i], to make another
-    baker's convention). progress(level, done_faces, total_faces) is called between chunks
-    of work."""
+    baker's convention); with lobe='phong', level i holds the normalised Phong lobe of
+    exponents[i] (default cmft's phongbrdf mapping, phong_exponents), level 0 included.
+    progress(level, done_faces, total_faces) is called between chunks of work."""
     levels, samples, source_size = check_prefilter_options(env, size, levels, samples, source_size)
+    lobe, exponents = check_lobe(lobe, exponents, levels)
+    if lobe == "phong":
+        # the residual pyramid resolves the narrowest lobe (n = 2048: 1.5 degrees; texels a
+        # third of it across), which GGX's chains leave to level 0's exact resampling
+        source_size = max(source_size, min(MAX_SOURCE_SIZE, direct_source_size(0.0, max(exponents))))
     lattice_code(lattice)
     split = split_environment(env, size, source_size, clamp)
+    pyr = pad_pyramid(split.pyramid)
+    if lobe == "phong":
+        chain = []
+        for level, exponent in enumerate(exponents):
+            chain.append(accurate_level(split, max(1, size >> level), lattice, 0.0, samples,
+                                        source_size, pyr, progress, level, exponent))
+        return chain
     chain = [split.level0(size, lattice)]
     if progress:
         progress(0, 6, 6)
-    if levels == 1:
-        return chain
-    pyr = pad_pyramid(split.pyramid)
     roughness = roughness_of_levels(levels) if roughness is None else roughness
     for level, r in enumerate(roughness[1:levels], start=1):
         chain.append(accurate_level(split, max(1, size >> level), lattice, r * r,
                                     samples, source_size, pyr, progress, level))
     return chain
+
+
+def chain_description(levels, lobe="ggx", exponents=None, size=SPECULAR_SIZE):
+    """(file attributes, manifest level records) saying what each level of a chain holds."""
+    lobe, exponents = check_lobe(lobe, exponents, levels)
+    if lobe == "phong":
+        attributes = {"envbake:kind": "Phong prefiltered specular (normalised (r.l)^n lobes)",
+                      "envbake:lobe": "phong",
+                      "envbake:phong_exponents": ",".join(f"{n:.6g}" for n in exponents)}
+        records = [{"level": i, "face_size": max(1, size >> i), "exponent": n}
+                   for i, n in enumerate(exponents)]
+        return attributes, records
+    roughness = roughness_of_levels(levels)
+    attributes = {"envbake:kind": "GGX prefiltered specular (split-sum first factor)",
+                  "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness),
+                  "envbake:alpha": "perceptual roughness squared"}
+    records = [{"level": i, "face_size": max(1, size >> i), "roughness": r, "alpha": r * r}
+               for i, r in enumerate(roughness)]
+    return attributes, records

@@ -19,8 +19,8 @@ from ..io import sh_json
 from ..io.atomic import write_bytes
 from ..lighting import colour
 from ..sphere import frames
-from ..lighting.specular import (DEFAULT_SAMPLES, default_levels, default_source_size,
-                                 roughness_of_levels)
+from ..lighting.specular import (DEFAULT_SAMPLES, chain_description, default_levels,
+                                 default_source_size)
 from .conventions import CONVENTIONS
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, ltc_tables, prefilter, sh
@@ -51,7 +51,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          multiscatter=False, cloth=False, cube_format="rgba16f", bc6h_quality="basic",
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
-         up="y", mirror=None, progress=None):
+         up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
     if format not in ("dds", "ktx2", "exr"):
@@ -62,6 +62,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     if not inputs:
         raise UsageError("bake needs at least one input")
     levels = default_levels(size) if levels is None else levels
+    chain_attributes, level_records = chain_description(levels, lobe, phong_exponents, size)
     ext = f".{format}"
     lut_name = "brdf_lut" + ext
     lattice = "exr" if format == "exr" else "gl"
@@ -87,7 +88,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         callback = (lambda level, done, total, p=path: progress(p, level, done, total)) if progress else None
         specular_cubes.append(prefilter(env, size=size, levels=levels, samples=samples,
                                         source_size=source_size, clamp=clamp, progress=callback,
-                                        lattice=lattice))
+                                        lattice=lattice, lobe=lobe, phong_exponents=phong_exponents))
         del env
     lut = brdf_lut(size=lut_size, samples=lut_samples, multiscatter=multiscatter, cloth=cloth)
 
@@ -95,7 +96,6 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     sh_docs = [c.to_dict() for c in coefficients]
     write_bytes(os.path.join(out_dir, "sh.json"), sh_json.encode_many(sh_docs).encode())
 
-    roughness = roughness_of_levels(levels)
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
     if not frames.is_identity(rotate, up, mirror):
         common["envbake:frame"] = frames.summary(rotate, up, mirror)
@@ -103,8 +103,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     write_cube(os.path.join(out_dir, "irradiance" + ext), irradiance_cubes, cube_format, dds_header,
                dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice, bc6h_quality)
     write_cube(os.path.join(out_dir, "specular" + ext), specular_cubes, cube_format, dds_header,
-               dict(common, **{"envbake:kind": "GGX prefiltered specular",
-                               "envbake:roughness": ",".join(f"{r:.6g}" for r in roughness)}), parts,
+               dict(common, **chain_attributes), parts,
                lattice, bc6h_quality)
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
     if ltc:
@@ -134,8 +133,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
              "colour_space": colour_space},
             {"file": "specular" + ext, "kind": "specular", "container": format,
              "pixel_format": pixel_format, "face_size": size, "cubes": len(inputs),
-             "levels": [{"level": i, "face_size": max(1, size >> i), "roughness": r, "alpha": r * r}
-                        for i, r in enumerate(roughness)],
+             "lobe": lobe, "levels": level_records,
              "samples": samples if samples is not None else DEFAULT_SAMPLES,
              "source_size": source_sizes if len(source_sizes) > 1 else source_sizes[0],
              "clamp": clamp, "colour_space": colour_space},
