@@ -16,8 +16,11 @@ from .options import environment_options, input_stem, load, output_path, say_wri
 @click.option("--area-light", is_flag=True,
               help="A floor lit by a rectangular light, LTC against brute force (SOURCE: LTC "
                    "tables or a bake with them; none: fit them in memory).")
+@click.option("--lobe", type=click.Choice(["ggx", "phong"]), default="ggx", show_default=True,
+              help="For an environment map baked in memory: GGX, or Phong's lobes (cmft's "
+                   "phongbrdf exponents, one column per level).")
 @environment_options
-def command(source, output, exposure, width, area_light, environment):
+def command(source, output, exposure, width, area_light, lobe, environment):
     """Render spheres lit by a bake (a directory or its manifest.json), or by an environment
     map baked in memory with the defaults; or, for LTC tables (`envbake ltc`'s output) or
     with --area-light, a floor lit by a rectangular light, the LTC on the left and the brute
@@ -25,6 +28,7 @@ def command(source, output, exposure, width, area_light, environment):
 
     \b
       $ envbake preview sky.hdr --exposure -1
+      $ envbake preview sky.hdr --lobe phong
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
       $ envbake ltc -o ltc.exr && envbake preview ltc.exr -o area.png
     """
@@ -50,7 +54,7 @@ def command(source, output, exposure, width, area_light, environment):
         if os.path.isdir(source) or source.lower().endswith(".json"):
             data = load_bake(source)
         else:
-            data = bake_in_memory(load(source, environment))
+            data = bake_in_memory(load(source, environment), lobe)
         image = preview_image(data, width or 1024, exposure)
     write_image(target, image, "uint8")
     say_written(output, target)

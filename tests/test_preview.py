@@ -110,3 +110,25 @@ def test_area_light_preview_shows_the_light_and_its_reflection(run, tmp_path, lt
 def read_png(path):
     from envbake.io.images import read_image
     return read_image(path).pixels
+
+
+def test_phong_preview_shades_each_level_with_f0(run, tmp_path):
+    """A Phong bake previews one column per level, specular = F0 x the level (no LUT): in a
+    white furnace the gold spheres are F0 everywhere; the command takes --lobe phong for an
+    environment map and reads a Phong bake's manifest."""
+    from envbake.io.images import read_image
+    env = Environment("latlong", np.ones((64, 128, 3), np.float32))
+    data = bake_in_memory(env, lobe="phong")
+    assert data.exponents[0] == 2048 and len(data.exponents) == len(data.specular) == 6
+    img, lay = render_spheres(data, width=384, supersample=1)
+    for col in range(6):
+        for x, y, NoV in _pixels_on_sphere(lay, 1, col):
+            np.testing.assert_allclose(img[y, x], GOLD_F0, rtol=0.01)
+    bake = tmp_path / "bake"
+    assert run("bake", f"{DATA}/sky_sun.hdr", "-o", bake, "--size", "32", "--lobe", "phong",
+               "--lut-size", "16", "--lut-samples", "64").exit_code == 0
+    r = run("preview", bake, "-o", tmp_path / "p.png", "--width", 240)
+    assert r.exit_code == 0, r.stderr
+    r = run("preview", f"{DATA}/direction.exr", "--lobe", "phong", "-o", tmp_path / "q.png",
+            "--width", 200)
+    assert r.exit_code == 0 and read_image(tmp_path / "q.png").pixels.shape[1] == 200

@@ -43,6 +43,12 @@ class BakeData:
     lut: np.ndarray
     source: str
     settings: str = ""
+    exponents: list = None       # a Phong chain's exponent per level (--lobe phong)
+
+
+# A Phong chain is shaded as Phong-prefiltered maps are: F0 times the level, no split-sum
+# LUT (scale 1, bias 0 everywhere).
+PHONG_LUT = np.tile(np.array([1.0, 0.0], np.float32), (2, 2, 1))
 
 
 # --------------------------------------------------------------------------- inputs
@@ -67,8 +73,12 @@ def _manifest_part(manifest_path, manifest):
                 f"{spec.get('samples')} samples; SH {bands} bands, window {window.get('kind')}"
                 + (f" {float(strength):.3g}" if strength is not None else "")
                 + f"; LUT {int(lut_out['size'])}^2")
+    exponents = None
+    if spec.get("lobe", "ggx") == "phong":
+        exponents = [float(level["exponent"]) for level in spec["levels"]]
+        settings = "Phong " + settings
     return (str(spec["file"]), str(lut_out["file"]), irr_sh, str(manifest["sources"][0]["path"]),
-            settings)
+            settings, exponents)
 
 
 def load_bake(path):
@@ -79,7 +89,8 @@ def load_bake(path):
     try:
         with open(manifest_path, "rb") as f:
             manifest = json.loads(f.read().decode("utf-8"))
-        spec_file, lut_file, irr_sh, source, settings = _manifest_part(manifest_path, manifest)
+        spec_file, lut_file, irr_sh, source, settings, exponents = _manifest_part(manifest_path,
+                                                                                  manifest)
     except FileNotFoundError:
         raise InputError(f"{manifest_path}: no such file; give a bake directory, its "
                          "manifest.json, or an environment map") from None
@@ -95,23 +106,32 @@ def load_bake(path):
     if lut.ndim != 3 or lut.shape[2] < 2:
         raise InputError(f"{os.path.join(folder, lut_file)}: a BRDF LUT needs two channels "
                          "(scale, bias)")
+    if exponents is not None:
+        if len(exponents) != len(specular):
+            raise InputError(f"{manifest_path}: {len(exponents)} Phong exponents for "
+                             f"{len(specular)} levels")
+        lut = PHONG_LUT
     return BakeData(specular=specular, irradiance_sh=irr_sh, lut=lut, source=source,
-                    settings=settings)
+                    settings=settings, exponents=exponents)
 
 
-def bake_in_memory(env):
-    """BakeData of an environment with the default settings, without writing files."""
+def bake_in_memory(env, lobe="ggx"):
+    """BakeData of an environment with the default settings (GGX, or lobe='phong' with
+    cmft's exponents), without writing files."""
     from ..pipeline.jobs import brdf_lut, prefilter, sh
-    from ..lighting.specular import DEFAULT_SAMPLES
+    from ..lighting.specular import DEFAULT_SAMPLES, phong_exponents
     c = sh(env)
-    chain = prefilter(env)
-    lut = brdf_lut()
+    chain = prefilter(env, lobe=lobe)
+    lut = brdf_lut() if lobe == "ggx" else PHONG_LUT
     w = c.window
-    settings = (f"specular {chain[0].shape[1]}^2 x {len(chain)} levels, {DEFAULT_SAMPLES} samples; "
+    settings = (f"{'Phong ' if lobe == 'phong' else ''}specular {chain[0].shape[1]}^2 x "
+                f"{len(chain)} levels, {DEFAULT_SAMPLES} samples; "
                 f"SH {c.bands} bands, window {w['kind']}"
-                + (f" {w['strength']:.3g}" if "strength" in w else "") + f"; LUT {lut.shape[0]}^2")
+                + (f" {w['strength']:.3g}" if "strength" in w else "")
+                + (f"; LUT {lut.shape[0]}^2" if lobe == "ggx" else ""))
     return BakeData(specular=chain, irradiance_sh=c.irradiance, lut=lut, source=env.source,
-                    settings=settings)
+                    settings=settings,
+                    exponents=phong_exponents(len(chain)) if lobe == "phong" else None)
 
 
 # --------------------------------------------------------------------------- rendering
@@ -245,8 +265,11 @@ def preview_image(data, width=1024, exposure=0.0):
     """The whole picture, tone mapped and sRGB-encoded, (H, width, 3) in [0, 1]."""
     spheres, _ = render_spheres(data, width)
     strip = level_strip(data, width)
+    columns = ("columns roughness 0 .. 1" if data.exponents is None else
+               "columns the Phong levels, n = " + ", ".join(f"{n:g}" for n in data.exponents)
+               + " (specular F0 x the level)")
     lines = [f"envbake preview of {os.path.basename(data.source)}: rows dielectric (F0 0.04, white) "
-             f"and gold; columns roughness 0 .. 1",
+             f"and gold; {columns}",
              f"{data.settings}; tone mapping {TONEMAP}, exposure {exposure:+g} EV; strip: "
              f"every prefiltered level"]
     body = tonemap(np.concatenate([spheres, strip]), exposure)
