@@ -194,30 +194,32 @@ def source_texels(kind, pixels):
     return d, omega, pixels.reshape(-1, 3).astype(np.float64)
 
 
-def prefilter_brute_force(kind, pixels, out_dirs, alpha, chunk=256):
-    """SPEC.md's definition summed over every source texel, for each direction r of out_dirs:
-    sum L D(h) (r.l)+ omega / sum D(h) (r.l)+ omega, h = normalize(r + l)."""
+def lobe_brute_force(kind, pixels, out_dirs, lobe, chunk=256):
+    """sum L lobe(r.l) omega / sum lobe(r.l) omega over every source texel, for each direction
+    r of out_dirs; lobe maps the cosines r.l to weights."""
     d, omega, L = source_texels(kind, pixels)
     r = out_dirs.reshape(-1, 3)
     out = np.empty((r.shape[0], 3))
     for s in range(0, r.shape[0], chunk):
-        cos = r[s:s + chunk] @ d.T                       # r . l
-        NoH = np.sqrt(np.clip((1 + cos) / 2, 0, 1))     # r . normalize(r + l)
-        w = ggx_d(NoH, alpha) * np.maximum(cos, 0) * omega
+        w = lobe(r[s:s + chunk] @ d.T) * omega
         out[s:s + chunk] = (w @ L) / w.sum(1, keepdims=True)
     return out.reshape(out_dirs.shape)
+
+
+def prefilter_brute_force(kind, pixels, out_dirs, alpha, chunk=256):
+    """SPEC.md's definition summed over every source texel, for each direction r of out_dirs:
+    sum L D(h) (r.l)+ omega / sum D(h) (r.l)+ omega, h = normalize(r + l)."""
+    def ggx(cos):                                        # cos = r . l
+        NoH = np.sqrt(np.clip((1 + cos) / 2, 0, 1))     # r . normalize(r + l)
+        return ggx_d(NoH, alpha) * np.maximum(cos, 0)
+    return lobe_brute_force(kind, pixels, out_dirs, ggx, chunk)
 
 
 def phong_brute_force(kind, pixels, out_dirs, exponent, chunk=256):
     """SPEC.md's Phong level summed over every source texel: sum L (r.l)+^n omega /
     sum (r.l)+^n omega, for each direction r of out_dirs."""
-    d, omega, L = source_texels(kind, pixels)
-    r = out_dirs.reshape(-1, 3)
-    out = np.empty((r.shape[0], 3))
-    for s in range(0, r.shape[0], chunk):
-        w = np.maximum(r[s:s + chunk] @ d.T, 0) ** exponent * omega
-        out[s:s + chunk] = (w @ L) / w.sum(1, keepdims=True)
-    return out.reshape(out_dirs.shape)
+    return lobe_brute_force(kind, pixels, out_dirs, lambda cos: np.maximum(cos, 0) ** exponent,
+                            chunk)
 
 
 def charlie_dfg(size, n_theta=2048, n_phi=256):

@@ -151,6 +151,39 @@ def test_the_lut_samples_at_nov_roughness(gl, tmp_path, run, fmt):
     assert np.abs(gpu - transposed).max() > 0.05
 
 
+def _cases_shader(functions, result_type, uniforms, body):
+    """A compute shader running `body` per case of 7 vec4 (a, b, c and a quad's 4 vertices)."""
+    return ("#version 430\n" + functions + f"""
+layout(local_size_x = 16) in;
+layout(std430, binding = 0) buffer Cases {{ vec4 data[]; }};     // per case: 7 vec4
+layout(std430, binding = 1) buffer Results {{ {result_type} result[]; }};
+{uniforms}
+uniform int count;
+void main() {{
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(count)) return;
+    vec4 a = data[7u * i], b = data[7u * i + 1u], c = data[7u * i + 2u];
+    vec3 quad[4] = vec3[4](data[7u * i + 3u].xyz, data[7u * i + 4u].xyz, data[7u * i + 5u].xyz,
+                           data[7u * i + 6u].xyz);{body}
+}}
+""")
+
+
+def _run_cases(gl, program, rows, result_bytes):
+    """Run a compute shader over cases of 7 vec4 rows (binding 0; `count` uniform) and read
+    back its float results (binding 1)."""
+    data = np.array(rows, np.float32)
+    count = len(data) // 7
+    inp = gl.ctx.buffer(data.tobytes())
+    out = gl.ctx.buffer(reserve=result_bytes)
+    inp.bind_to_storage_buffer(0)
+    out.bind_to_storage_buffer(1)
+    program["count"] = count
+    program.run((count + 15) // 16)
+    gl.ctx.finish()
+    return np.frombuffer(out.read(), np.float32)
+
+
 def test_ltc_glsl_in_the_driver_matches_the_library(gl, ltc64, run):
     """`envbake ltc --format glsl` compiled by the driver, sampling the tables uploaded as
     textures (RGBA32F, linear, clamp to edge), agrees with envbake.ltc_shade and
@@ -158,23 +191,9 @@ def test_ltc_glsl_in_the_driver_matches_the_library(gl, ltc64, run):
     import ltc_cases
     import envbake
     src = run("ltc", "--format", "glsl").stdout
-    program = gl.ctx.compute_shader("#version 430\n" + src + """
-layout(local_size_x = 16) in;
-layout(std430, binding = 0) buffer Cases { vec4 data[]; };     // per case: 7 vec4
-layout(std430, binding = 1) buffer Results { vec4 result[]; };
-uniform sampler2D ltc1;
-uniform sampler2D ltc2;
-uniform int count;
-void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= uint(count)) return;
-    vec4 a = data[7u * i], b = data[7u * i + 1u], c = data[7u * i + 2u];
-    vec3 quad[4] = vec3[4](data[7u * i + 3u].xyz, data[7u * i + 4u].xyz, data[7u * i + 5u].xyz,
-                           data[7u * i + 6u].xyz);
+    program = gl.ctx.compute_shader(_cases_shader(src, "vec4", "uniform sampler2D ltc1;\nuniform sampler2D ltc2;", """
     vec3 spec = envbakeLtcSpecular(ltc1, ltc2, a.xyz, b.xyz, c.xyz, a.w, vec3(b.w), 1.0, quad);
-    result[i] = vec4(spec, envbakePolygonIrradiance(a.xyz, c.xyz, quad));
-}
-""")
+    result[i] = vec4(spec, envbakePolygonIrradiance(a.xyz, c.xyz, quad));"""))
     g = gl.gl
     textures = [gl.upload_2d(np.ascontiguousarray(t, np.float32).tobytes(), 64, 64, g.GL_RGBA32F,
                              g.GL_RGBA, g.GL_FLOAT) for t in ltc64]
@@ -190,19 +209,12 @@ void main() {
         rows += [[*n, r], [*v, f0], [*p, 0], *[[*x, 0] for x in quad]]
         want.append([float(envbake.ltc_shade(ltc64, n, v, r, quad, f0=f0, position=p)),
                      envbake.polygon_irradiance(n, quad, position=p)])
-    data = np.array(rows, np.float32)
     count = len(want)
-    inp = gl.ctx.buffer(data.tobytes())
-    out = gl.ctx.buffer(reserve=count * 16)
-    inp.bind_to_storage_buffer(0)
-    out.bind_to_storage_buffer(1)
-    program["ltc1"], program["ltc2"], program["count"] = 0, 1, count
+    program["ltc1"], program["ltc2"] = 0, 1
     for unit, tex in enumerate(textures):
         g.glActiveTexture(g.GL_TEXTURE0 + unit)
         g.glBindTexture(g.GL_TEXTURE_2D, tex)
-    program.run((count + 15) // 16)
-    gl.ctx.finish()
-    got = np.frombuffer(out.read(), np.float32).reshape(count, 4)
+    got = _run_cases(gl, program, rows, count * 16).reshape(count, 4)
     want = np.array(want)
     for tex in textures:
         gl.delete(tex)
@@ -217,20 +229,8 @@ def test_phong_glsl_in_the_driver_matches_the_library(gl, run):
     normal's cosine, within float32 rounding."""
     import envbake
     src = run("ltc", "--format", "glsl").stdout
-    program = gl.ctx.compute_shader("#version 430\n" + src + """
-layout(local_size_x = 16) in;
-layout(std430, binding = 0) buffer Cases { vec4 data[]; };     // per case: 7 vec4
-layout(std430, binding = 1) buffer Results { float result[]; };
-uniform int count;
-void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= uint(count)) return;
-    vec4 a = data[7u * i], b = data[7u * i + 1u], c = data[7u * i + 2u];
-    vec3 quad[4] = vec3[4](data[7u * i + 3u].xyz, data[7u * i + 4u].xyz, data[7u * i + 5u].xyz,
-                           data[7u * i + 6u].xyz);
-    result[i] = envbakePhongPolygon(a.xyz, int(a.w), b.w > 0.5, b.xyz, c.xyz, quad);
-}
-""")
+    program = gl.ctx.compute_shader(_cases_shader(src, "float", "", """
+    result[i] = envbakePhongPolygon(a.xyz, int(a.w), b.w > 0.5, b.xyz, c.xyz, quad);"""))
     rng = np.random.default_rng(11)
     rows, want = [], []
     for case in range(96):
@@ -251,17 +251,8 @@ void main() {
         rows += [[*axis, n], [*normal, float(with_normal)], [*p, 0], *[[*x, 0] for x in quad]]
         want.append(envbake.phong_polygon(quad, axis, n, normal=normal if with_normal else None,
                                           position=p))
-    data = np.array(rows, np.float32)
-    count = len(want)
-    inp = gl.ctx.buffer(data.tobytes())
-    out = gl.ctx.buffer(reserve=count * 4)
-    inp.bind_to_storage_buffer(0)
-    out.bind_to_storage_buffer(1)
-    program["count"] = count
-    program.run((count + 15) // 16)
-    gl.ctx.finish()
-    got = np.frombuffer(out.read(), np.float32)
+    got = _run_cases(gl, program, rows, len(want) * 4)
     want = np.array(want)
-    scale = 2 * math.pi / (data[0::7, 3] + 1)          # the lobe's whole integral
+    scale = 2 * math.pi / (np.array(rows)[0::7, 3] + 1)    # the lobe's whole integral
     np.testing.assert_allclose(got, want, rtol=2e-3, atol=1e-5)
     assert (want > 1e-3 * scale).sum() > 60

@@ -41,29 +41,9 @@ import numpy as np
 from numba import njit
 
 from ..config import NJIT
+from .polygon import clip_to_hemisphere
 
 MAX_EXPONENT = 10000
-
-
-@njit(**NJIT)
-def clip_to_hemisphere(points, count, ax, ay, az):
-    """Sutherland-Hodgman: the first `count` vertices of `points` (K, 3) clipped to the
-    half-space a.x >= 0 (a plane through the eye); (vertices (<= count + 1, 3), their count)."""
-    out = np.empty((count + 1, 3))
-    k = 0
-    for i in range(count):
-        j = (i + 1) % count
-        da = points[i, 0] * ax + points[i, 1] * ay + points[i, 2] * az
-        db = points[j, 0] * ax + points[j, 1] * ay + points[j, 2] * az
-        if da >= 0.0:
-            out[k] = points[i]
-            k += 1
-        if (da >= 0.0) != (db >= 0.0):
-            t = da / (da - db)
-            for c in range(3):
-                out[k, c] = points[i, c] + t * (points[j, c] - points[i, c])
-            k += 1
-    return out, k
 
 
 @njit(**NJIT)

@@ -36,22 +36,31 @@ MAX_VERTICES = 16
 
 
 @njit(**NJIT)
-def clipped_form_factor(points, count):
-    """|F| of the first `count` vertices of `points` (K, 3), given in a frame whose z is the
-    normal: clipped to z >= 0 (Sutherland-Hodgman), its edges integrated exactly."""
-    q = np.empty((count + 1, 3))
+def clip_to_hemisphere(points, count, ax, ay, az):
+    """Sutherland-Hodgman: the first `count` vertices of `points` (K, 3) clipped to the
+    half-space a.x >= 0 (a plane through the eye); (vertices (<= count + 1, 3), their count)."""
+    out = np.empty((count + 1, 3))
     k = 0
     for i in range(count):
         j = (i + 1) % count
-        az, bz = points[i, 2], points[j, 2]
-        if az >= 0.0:
-            q[k] = points[i]
+        da = points[i, 0] * ax + points[i, 1] * ay + points[i, 2] * az
+        db = points[j, 0] * ax + points[j, 1] * ay + points[j, 2] * az
+        if da >= 0.0:
+            out[k] = points[i]
             k += 1
-        if (az >= 0.0) != (bz >= 0.0):
-            t = az / (az - bz)
+        if (da >= 0.0) != (db >= 0.0):
+            t = da / (da - db)
             for c in range(3):
-                q[k, c] = points[i, c] + t * (points[j, c] - points[i, c])
+                out[k, c] = points[i, c] + t * (points[j, c] - points[i, c])
             k += 1
+    return out, k
+
+
+@njit(**NJIT)
+def clipped_form_factor(points, count):
+    """|F| of the first `count` vertices of `points` (K, 3), given in a frame whose z is the
+    normal: clipped to z >= 0 (Sutherland-Hodgman), its edges integrated exactly."""
+    q, k = clip_to_hemisphere(points, count, 0.0, 0.0, 1.0)
     total = 0.0
     for i in range(k):
         ax, ay, az = q[i, 0], q[i, 1], q[i, 2]
