@@ -181,3 +181,12 @@ def test_phong_options_are_checked(tmp_path, run):
             "--phong-exponents", "a,b")
     assert r.exit_code == 2
     assert not (tmp_path / "s.dds").exists()
+
+
+def test_phong_chain_is_byte_identical_for_any_thread_count(tmp_path, run):
+    from conftest import DATA
+    for threads in ("1", "2"):
+        r = run("--threads", threads, "prefilter", f"{DATA}/sky_sun.hdr", "-o",
+                tmp_path / f"p{threads}.dds", "--size", "32", "--lobe", "phong")
+        assert r.exit_code == 0, r.stderr
+    assert (tmp_path / "p1.dds").read_bytes() == (tmp_path / "p2.dds").read_bytes()
