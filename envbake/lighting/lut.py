@@ -101,23 +101,25 @@ def dfg_charlie(NoV, alpha, samples):
 
 
 @njit(**NJIT_PARALLEL)
-def _lut_kernel(size, disc, samples, multiscatter, cloth):
+def _lut_kernel(size, disc, samples, multiscatter, cloth, row0, row1):
+    """Rows row0 .. row1 - 1 of the LUT."""
     channels = 3 if cloth else 2
-    out = np.empty((size, size, channels), np.float32)
-    for r in prange(size):
+    out = np.empty((row1 - row0, size, channels), np.float32)
+    for k in prange(row1 - row0):
+        r = row0 + k
         roughness = (r + 0.5) / size
         alpha = roughness * roughness
         for c in range(size):
             NoV = (c + 0.5) / size
             scale, bias = dfg(NoV, alpha, disc)
             if multiscatter:
-                out[r, c, 0] = bias
-                out[r, c, 1] = scale + bias
+                out[k, c, 0] = bias
+                out[k, c, 1] = scale + bias
             else:
-                out[r, c, 0] = scale
-                out[r, c, 1] = bias
+                out[k, c, 0] = scale
+                out[k, c, 1] = bias
             if cloth:
-                out[r, c, 2] = dfg_charlie(NoV, alpha, samples)
+                out[k, c, 2] = dfg_charlie(NoV, alpha, samples)
     return out
 
 
@@ -128,7 +130,11 @@ def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
         raise UsageError(f"--size {size} is out of range 1..4096")
     if not 1 <= samples <= 1 << 20:
         raise UsageError(f"--samples {samples} is out of range 1..1048576")
-    return _lut_kernel(size, half_disc_points(samples), samples, bool(multiscatter), bool(cloth))
+    disc = half_disc_points(samples)
+    # in blocks of rows of about 2^22 samples each, so that an interrupt gets a turn
+    rows = max(1, min(size, (1 << 22) // max(1, size * samples)))
+    return np.concatenate([_lut_kernel(size, disc, samples, bool(multiscatter), bool(cloth), r,
+                                       min(size, r + rows)) for r in range(0, size, rows)])
 
 
 def multiscatter_layout(lut):

@@ -312,12 +312,14 @@ def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, spacing, x, 
 
 @njit(**NJIT_PARALLEL)
 def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_mode, width,
-              height, k):
-    nfaces = 1 if dst_mode == LATLONG else 6
+              height, k, face0, face1):
+    """Faces face0 .. face1 - 1 of the output (one call a face, so that an interrupt or a
+    progress bar gets a turn between them); a latlong output is face 0."""
+    nfaces = face1 - face0
     lattice = GL if dst_mode == CUBE_GL else EXR
     out = np.empty((nfaces, height, width, 3), np.float32)
     for fj in prange(nfaces * height):
-        face = fj // height
+        face = face0 + fj // height
         j = fj % height
         if dst_mode != LATLONG:
             b0, b1 = texel_cell(lattice, j, height)
@@ -368,9 +370,9 @@ def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_
                     acc1 += w * g
                     acc2 += w * bl
                     wsum += w
-            out[face, j, i, 0] = acc0 / wsum
-            out[face, j, i, 1] = acc1 / wsum
-            out[face, j, i, 2] = acc2 / wsum
+            out[face - face0, j, i, 0] = acc0 / wsum
+            out[face - face0, j, i, 1] = acc1 / wsum
+            out[face - face0, j, i, 2] = acc2 / wsum
     return out
 
 
@@ -470,7 +472,7 @@ def to_cube(env, size, lattice="gl", min_samples=1):
     *args, src_angle = _source_args(_reduced(env, dst_angle))
     k = max(min_samples, _supersampling(src_angle, dst_angle))
     dst = CUBE_GL if lattice_code(lattice) == GL else CUBE_EXR
-    return _resample(*args, dst, size, size, k)
+    return np.concatenate([_resample(*args, dst, size, size, k, face, face + 1) for face in range(6)])
 
 
 def from_openexr_latlong(img):
@@ -497,4 +499,4 @@ def to_latlong(env, width):
     dst_angle = 2 * math.pi / width
     *args, src_angle = _source_args(_reduced(env, dst_angle))
     k = _supersampling(src_angle, dst_angle)
-    return _resample(*args, LATLONG, width, width // 2, k)[0]
+    return _resample(*args, LATLONG, width, width // 2, k, 0, 1)[0]
