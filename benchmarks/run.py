@@ -286,7 +286,7 @@ def regression(paths, baseline, tmp, out):
     root = pipeline_at(baseline, os.path.join(tmp, "baseline"))
     def flag(new, old, floor=0.0):
         return " **▲**" if old > 0 and new > 1.2 * old and new - old > floor else ""
-    out(f"| HDRI | level | error | baseline | time s | baseline s |")
+    out("| HDRI | level | error | baseline | time s | baseline s |")
     out("|---|---:|---:|---:|---:|---:|")
     totals = [0.0, 0.0]
     worst = {"ours": [0.0] * 6, "baseline": [0.0] * 6}

@@ -133,8 +133,7 @@ def cli(ctx, threads, quiet, verbose):
     """
     ctx.ensure_object(dict)
     ctx.obj.update(threads=threads, quiet=quiet, verbose=verbose)
-    set_threads(threads)
-    _configure_logging(quiet, verbose)
+    _apply_globals(ctx.obj)
     _received_signal.clear()
     sys.unraisablehook = _unraisable
     for sig in (signal.SIGTERM, signal.SIGINT):
@@ -152,11 +151,16 @@ def _after_command(ctx, param, value):
     obj = root.obj
     if param.name == "threads" and value is not None:
         obj["threads"] = value
-        set_threads(value)
     elif param.name == "quiet" and value:
         obj["quiet"] = True
     elif param.name == "verbose" and value:
         obj["verbose"] = obj.get("verbose", 0) + value
+    _apply_globals(obj)
+
+
+def _apply_globals(obj):
+    """The threads cap and the logging level that ctx.obj's --threads, -q and -v ask for."""
+    set_threads(obj.get("threads"))
     _configure_logging(obj.get("quiet", False), obj.get("verbose", 0))
 
 

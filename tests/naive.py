@@ -317,24 +317,28 @@ def polygon_ggx(normal, view, alpha, vertices, grid=1024, f0=None, chunk=1 << 18
     return total / U1.size
 
 
+def _clip_planar(poly, axis):
+    """A planar convex polygon (K, 3) cut by the plane axis.x = 0, keeping axis.x >= 0."""
+    out = []
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        dp, dq = p @ axis, q @ axis
+        if dp >= 0:
+            out.append(p)
+        if (dp >= 0) != (dq >= 0):
+            out.append(p + dp / (dp - dq) * (q - p))
+    return np.array(out).reshape(-1, 3)
+
+
 def polygon_lambert(normal, vertices, order=48, levels=3):
     """(1/pi) * integral of max(0, n.l) over the polygon's solid angle, by Gauss-Legendre
     quadrature over its area (dw = cos_l dA / r^2), the polygon first clipped geometrically
     to the half-space n.x >= 0 and cut into triangles, each split `levels` times."""
     n = np.asarray(normal, float) / np.linalg.norm(normal)
     pts = np.asarray(vertices, float)
-    # geometric clipping to n.x >= 0
-    out = []
-    for i in range(len(pts)):
-        a, b = pts[i], pts[(i + 1) % len(pts)]
-        da, db = a @ n, b @ n
-        if da >= 0:
-            out.append(a)
-        if (da >= 0) != (db >= 0):
-            out.append(a + da / (da - db) * (b - a))
-    if len(out) < 3:
+    pts = _clip_planar(pts, n)              # geometric clipping to n.x >= 0
+    if len(pts) < 3:
         return 0.0
-    pts = np.array(out)
     nl = np.cross(pts[1] - pts[0], pts[2] - pts[0])
     nl /= np.linalg.norm(nl)
     x, w = np.polynomial.legendre.leggauss(order)
@@ -360,19 +364,6 @@ def polygon_lambert(normal, vertices, order=48, levels=3):
 # ------------------------------------------------------------------ Phong over polygons
 
 _GL = {16: np.polynomial.legendre.leggauss(16)}
-
-
-def _clip_planar(poly, axis):
-    """A planar convex polygon (K, 3) cut by the plane axis.x = 0, keeping axis.x >= 0."""
-    out = []
-    for i in range(len(poly)):
-        p, q = poly[i], poly[(i + 1) % len(poly)]
-        dp, dq = p @ axis, q @ axis
-        if dp >= 0:
-            out.append(p)
-        if (dp >= 0) != (dq >= 0):
-            out.append(p + dp / (dp - dq) * (q - p))
-    return np.array(out).reshape(-1, 3)
 
 
 def _triangle_rule(p0, p1, p2, f, order):

@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from ..config import NJIT
-from .polygon import clip_to_hemisphere
+from .polygon import _unit, _vertices, clip_to_hemisphere
 
 MAX_EXPONENT = 10000
 
@@ -180,7 +180,6 @@ def phong_polygon(vertices, axis, exponent, normal=None, position=(0.0, 0.0, 0.0
     double-axis moment); the polygon clipped to the hemispheres involved. vertices (K, 3) in
     order (either winding); integer exponents 0 .. 10,000. With exponent 0 and a normal it
     is pi x Lambert's form factor (polygon_irradiance)."""
-    from .polygon import _unit, _vertices
     points = _vertices(vertices) - np.asarray(position, np.float64)
     a = _unit(axis)
     b = _unit(normal) if normal is not None else np.zeros(3)
@@ -192,7 +191,6 @@ def phong_shade(normal, view, exponent, vertices, position=(0.0, 0.0, 0.0)):
     """What a Phong-prefiltered map returns for a polygonal light of unit radiance: the
     normalised lobe ((n + 1)/2 pi) (r.l)+^n of the reflected direction r = 2 (n.v) n - v,
     integrated over the polygon; the prefilter's kernel for `--lobe phong` (SPEC.md)."""
-    from .polygon import _unit
     n, v = _unit(normal), _unit(view)
     r = 2.0 * float(n @ v) * n - v
     exponent = _exponent(exponent)

@@ -64,9 +64,8 @@ from .colour import luminance_weights
 from .roughness import CMFT_GLOSS_BIAS, CMFT_GLOSS_SCALE, level_roughness
 from ..config import MAX_SIZE, NJIT, NJIT_FAST, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
-from ..sphere.geometry import (EXR_BASIS, FACE_BASIS, cube_directions, cube_solid_angles,
-                               directions_to_face, directions_to_texel, latlong_solid_angles,
-                               lattice_code, texel_cells, texel_direction, texel_directions)
+from ..sphere.geometry import (cube_directions, cube_solid_angles, directions_to_face,
+                               lattice_code, texel_direction, texel_directions)
 from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
 from ..sphere.sampling import hammersley, sample_ggx_half_vector
 
@@ -124,19 +123,18 @@ def sample_set(alpha, samples, source_size, top_lod, exponent=0):
             c = u1 ** (1.0 / (exponent + 1.0))
             sin_t = math.sqrt(max(0.0, 1.0 - c * c))
             pdf = (exponent + 1.0) / (2.0 * math.pi) * c ** exponent
-            lod.append(min(max(0.5 * math.log2(1.0 / (samples * pdf) / omega_p) + LOD_BIAS, 0.0), top_lod))
             dirs.append((sin_t * math.cos(2.0 * math.pi * u2), sin_t * math.sin(2.0 * math.pi * u2), c))
             nol.append(1.0)
-            continue
-        hx, hy, hz = sample_ggx_half_vector(u1, u2, alpha)
-        lz = 2.0 * hz * hz - 1.0                          # l = 2 (n.h) h - n
-        if lz <= 0.0:
-            continue
-        pdf = d_ggx(hz, alpha) / 4.0                      # pdf(l) = D (n.h) / (4 v.h), n = v
+        else:
+            hx, hy, hz = sample_ggx_half_vector(u1, u2, alpha)
+            lz = 2.0 * hz * hz - 1.0                      # l = 2 (n.h) h - n
+            if lz <= 0.0:
+                continue
+            pdf = d_ggx(hz, alpha) / 4.0                  # pdf(l) = D (n.h) / (4 v.h), n = v
+            dirs.append((2.0 * hz * hx, 2.0 * hz * hy, lz))
+            nol.append(lz)
         omega_s = 1.0 / (samples * pdf)
         lod.append(min(max(0.5 * math.log2(omega_s / omega_p) + LOD_BIAS, 0.0), top_lod))
-        dirs.append((2.0 * hz * hx, 2.0 * hz * hy, lz))
-        nol.append(lz)
     lod = np.round(np.array(lod, np.float64))      # whole levels: one bilinear lookup each
     return (np.array(dirs, np.float64).reshape(-1, 3), np.array(nol, np.float64), lod)
 
@@ -571,7 +569,7 @@ def split_environment(env, size, source_size, clamp=None):
     source = Source(env.kind, pixels, env.lattice, env.frame)
     full = to_cube(source, max(size, source_size, MOMENT_SIZE), min_samples=LEVEL0_SAMPLES)
     residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, source_size), weights)
-    pyramid = cube_pyramid(reduce_cube(residual, source_size))
+    pyramid = cube_pyramid(residual)
     return Split(pyramid, hot_dirs, hot_energy, weights, full, source)
 
 

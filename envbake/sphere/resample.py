@@ -31,33 +31,15 @@ from .geometry import (EXR, GL, cell_direction, direction_to_face, direction_to_
 @njit(**NJIT)
 def sample_latlong(img, x, y, z):
     """Bilinear lookup of a latlong (H, W, 3) image: wraps in u, clamps at the poles."""
-    h, w = img.shape[0], img.shape[1]
     u, v = direction_to_latlong(x, y, z)
-    fx = u * w - 0.5
-    fy = min(max(v * h - 0.5, 0.0), h - 1.0)
-    x0 = math.floor(fx)
-    ax = fx - x0
-    y0 = min(int(fy), h - 2) if h > 1 else 0
-    ay = fy - y0 if h > 1 else 0.0
-    x0 = int(x0) % w
-    x1 = (x0 + 1) % w
-    y1 = min(y0 + 1, h - 1)
-    w00 = (1.0 - ax) * (1.0 - ay)
-    w10 = ax * (1.0 - ay)
-    w01 = (1.0 - ax) * ay
-    w11 = ax * ay
-    r = img[y0, x0, 0] * w00 + img[y0, x1, 0] * w10 + img[y1, x0, 0] * w01 + img[y1, x1, 0] * w11
-    g = img[y0, x0, 1] * w00 + img[y0, x1, 1] * w10 + img[y1, x0, 1] * w01 + img[y1, x1, 1] * w11
-    b = img[y0, x0, 2] * w00 + img[y0, x1, 2] * w10 + img[y1, x0, 2] * w01 + img[y1, x1, 2] * w11
-    return r, g, b
+    return _latlong_level(img, 0, img.shape[1], u, v)
 
 
 @njit(**NJIT)
-def _latlong_level(strip, starts, widths, level, u, v):
-    """Bilinear lookup of level `level` of a phi pyramid (phi_pyramid) at latlong (u, v):
-    wraps in u, clamps at the poles."""
+def _latlong_level(strip, start, w, u, v):
+    """Bilinear lookup at latlong (u, v) of the w columns of `strip` (H, ..., 3) from column
+    `start` (a level of a phi pyramid, or a whole latlong): wraps in u, clamps at the poles."""
     h = strip.shape[0]
-    w = widths[level]
     fx = u * w - 0.5 + w                  # >= 0, so int() is floor
     fy = min(max(v * h - 0.5, 0.0), h - 1.0)
     ix = int(fx)
@@ -66,8 +48,8 @@ def _latlong_level(strip, starts, widths, level, u, v):
     if x0 < 0:
         x0 += w
     x1 = x0 + 1 if x0 + 1 < w else 0
-    x0 += starts[level]
-    x1 += starts[level]
+    x0 += start
+    x1 += start
     y0 = min(int(fy), h - 2) if h > 1 else 0
     ay = fy - y0 if h > 1 else 0.0
     y1 = min(y0 + 1, h - 1)
@@ -93,15 +75,15 @@ def sample_latlong_footprint(strip, starts, widths, spacing, x, y, z):
     u, v = direction_to_latlong(x, y, z)
     column = 2.0 * math.pi / widths[0]                 # a texel's width at the equator
     if spacing * spacing <= column * column * (1.0 - y * y):
-        return _latlong_level(strip, starts, widths, 0, u, v)
+        return _latlong_level(strip, starts[0], widths[0], u, v)
     texel = column * max(math.sqrt(max(0.0, 1.0 - y * y)), 1e-9)
     top = widths.shape[0] - 1
     lod = min(max(math.log2(max(spacing / texel, 1.0)), 0.0), float(top))
     m0 = int(lod)
     t = lod - m0
-    r, g, b = _latlong_level(strip, starts, widths, m0, u, v)
+    r, g, b = _latlong_level(strip, starts[m0], widths[m0], u, v)
     if t > 0.0 and m0 < top:
-        r1, g1, b1 = _latlong_level(strip, starts, widths, m0 + 1, u, v)
+        r1, g1, b1 = _latlong_level(strip, starts[m0 + 1], widths[m0 + 1], u, v)
         r += (r1 - r) * t
         g += (g1 - g) * t
         b += (b1 - b) * t
