@@ -1,7 +1,7 @@
 """envbake ltc: the LTC tables of GGX for polygonal lights, or the shader code that uses them."""
 import click
 
-from .options import output_path, say_written
+from .options import emit_text, output_path, say_written
 
 
 @click.command("ltc")
@@ -25,12 +25,7 @@ def command(output, size, format_):
     """
     if format_ in ("glsl", "hlsl"):
         from envbake.lighting.shaders import ltc_functions
-        text = ltc_functions(format_, size)
-        if output is None:
-            click.echo(text, nl=False)
-            return
-        from envbake.io.atomic import write_bytes
-        write_bytes(output, text.encode())
+        emit_text(output, ltc_functions(format_, size))
         return
     import envbake
     from envbake.pipeline.outputs import write_ltc

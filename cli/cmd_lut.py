@@ -1,7 +1,7 @@
 """envbake lut: the split-sum BRDF lookup table."""
 import click
 
-from .options import dds_header_option, output_option, output_path, say_written
+from .options import dds_header_option, emit_text, output_option, output_path, say_written
 
 
 @click.command("lut")
@@ -13,8 +13,10 @@ from .options import dds_header_option, output_option, output_path, say_written
 @click.option("--multiscatter", is_flag=True,
               help="Store R = bias, G = scale + bias for multiple-scattering compensation.")
 @click.option("--cloth", is_flag=True, help="Add B = the Charlie sheen DFG term.")
-@click.option("--format", "format_", type=click.Choice(["rg16f", "rg32f"]), default="rg16f",
-              show_default=True, help="DDS pixel format (rgba16f/rgba32f with --cloth).")
+@click.option("--format", "format_", type=click.Choice(["rg16f", "rg32f", "glsl", "hlsl"]),
+              default="rg16f", show_default=True,
+              help="DDS pixel format (rgba16f/rgba32f with --cloth), or a shader language: the "
+                   "split-sum lookup envbakeSpecular (to -o, or standard output).")
 @dds_header_option
 def command(output, size, samples, multiscatter, cloth, format_, dds_header):
     """Write the split-sum BRDF LUT: column NoV = (c+.5)/N, row 0 first = roughness (r+.5)/N.
@@ -26,7 +28,12 @@ def command(output, size, samples, multiscatter, cloth, format_, dds_header):
       $ envbake lut
       $ envbake lut -o out/brdf_lut.dds --size 128
       $ envbake lut -o brdf_lut_ms.exr --multiscatter --cloth
+      $ envbake lut --format glsl > specular.glsl
     """
+    if format_ in ("glsl", "hlsl"):
+        from envbake.lighting.shaders import specular_function
+        emit_text(output, specular_function(format_))
+        return
     import envbake
     from envbake.pipeline.outputs import write_lut
     lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)

@@ -1,7 +1,7 @@
 """envbake sh: spherical-harmonic coefficients."""
 import click
 
-from .options import environment_options, load
+from .options import emit_text, environment_options, load
 
 window_option = click.option(
     "--window", type=click.Choice(["auto", "none", "hann", "lanczos", "sinc4"]), default="auto",
@@ -39,8 +39,4 @@ def command(input, output, bands, window, strength, format_, environment):
     else:
         from envbake.lighting.shaders import irradiance_function
         text = irradiance_function(coefficients.irradiance, format_)
-    if output is None:
-        click.echo(text, nl=False)
-    else:
-        from envbake.io.atomic import write_bytes
-        write_bytes(output, text.encode())
+    emit_text(output, text)

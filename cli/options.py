@@ -130,6 +130,15 @@ def output_path(output, inputs, suffix=None, ext=".dds", fixed=None):
     return path
 
 
+def emit_text(output, text):
+    """Shader source or JSON: to standard output, or written to `output` (atomically)."""
+    if output is None:
+        click.echo(text, nl=False)
+        return
+    from envbake.io.atomic import write_bytes
+    write_bytes(output, text.encode())
+
+
 def say_written(output_given, path):
     """One line on stderr naming what was written when envbake chose the name (not with -q)."""
     ctx = click.get_current_context(silent=True)

@@ -25,6 +25,7 @@ _LAZY = {
     "polygon_irradiance": ("api", "polygon_irradiance"),
     "phong_polygon": ("api", "phong_polygon"),
     "phong_shade": ("api", "phong_shade"),
+    "view": ("api", "view"),
     "SHCoefficients": ("api", "SHCoefficients"),
     "api": ("api", None),
 }

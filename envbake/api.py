@@ -9,6 +9,7 @@
     t1, t2 = envbake.ltc_tables(size=64)           # LTC tables for polygonal lights
     envbake.bake("sky.exr", "out/")                # every file and manifest.json
     result = envbake.check("out/", "sky.exr")      # CheckResult: errors per level, verdict
+    envbake.view("out/", "sky_view.html")          # the bake in one offline WebGL2 page
 
 The work is done in pipeline/ (reading, the jobs, writing, bake), audit/ (check) and
 render/ (previews); this module only gathers the public names.
@@ -23,7 +24,7 @@ from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
            "brdf_lut", "bake", "check", "set_threads", "ltc_tables", "ltc_shade",
-           "polygon_irradiance", "phong_polygon", "phong_shade"]
+           "polygon_irradiance", "phong_polygon", "phong_shade", "view"]
 
 
 def bake(inputs, out_dir, **options):
@@ -39,3 +40,22 @@ def check(bake, source, **options):
     (audit/check.py) with the figures per level, the conventions found and the verdict."""
     from .audit.check import check as check_bake
     return check_bake(bake, source, **options)
+
+
+def view(source, path, size=None, ltc=False):
+    """Write the offline WebGL2 viewer page (render/viewer.py) of `source` to `path`: a bake
+    folder or its manifest.json, or an environment (an Environment or a file name) baked in
+    memory with the defaults. `size` lowers the chain (the file is smaller); ltc=True fits
+    LTC tables (about 20 s) for the area light when the bake has none."""
+    from .pipeline.inputs import read_ltc_tables
+    from .render.preview import bake_in_memory, load_bake
+    from .render.viewer import write_view
+    if isinstance(source, (str, os.PathLike)) and (os.path.isdir(source)
+                                                   or os.fspath(source).lower().endswith(".json")):
+        data = load_bake(source)
+    else:
+        env = load_environment(source) if isinstance(source, (str, os.PathLike)) else source
+        data = bake_in_memory(env)
+    tables = (read_ltc_tables(data.ltc_files[0]) if data.ltc_files else
+              ltc_tables(64) if ltc else None)
+    write_view(path, data, tables, size)

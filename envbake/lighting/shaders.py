@@ -58,6 +58,41 @@ def irradiance_function(coefficients, language="glsl", name="envbakeIrradiance")
             f"        {total});\n}}\n")
 
 
+_SPECULAR_GLSL = """\
+// envbake: the split-sum specular of an environment bake (Karis 2013): the prefiltered chain
+// in the reflected direction at lod = roughness (L - 1), times F0 scale + bias read from the
+// BRDF LUT at (NoV, roughness) (R = scale, G = bias). N, V: unit world-space vectors
+// (right-handed, +Y up); levels: the chain's L; trilinear, seamless cube filtering.
+vec3 envbakeSpecular(samplerCube prefiltered, sampler2D brdfLut, float levels, vec3 N, vec3 V,
+                     float roughness, vec3 f0)
+{
+    float NoV = max(dot(N, V), 1e-4);
+    vec3 R = reflect(-V, N);
+    vec2 ab = texture(brdfLut, vec2(NoV, roughness)).rg;
+    return textureLod(prefiltered, R, roughness * (levels - 1.0)).rgb * (f0 * ab.x + ab.y);
+}
+"""
+
+_SPECULAR_HLSL_WORDS = (
+    ("samplerCube prefiltered, sampler2D brdfLut",
+     "TextureCube prefiltered, Texture2D brdfLut, SamplerState linearClamp"),
+    ("texture(brdfLut, vec2(NoV, roughness)).rg",
+     "brdfLut.SampleLevel(linearClamp, float2(NoV, roughness), 0.0).rg"),
+    ("textureLod(prefiltered, R, roughness * (levels - 1.0))",
+     "prefiltered.SampleLevel(linearClamp, R, roughness * (levels - 1.0))"),
+    ("vec2", "float2"), ("vec3", "float3"))
+
+
+def specular_function(language="glsl"):
+    """GLSL (4.x / ES 3) or HLSL source of `envbakeSpecular`: the lookup README documents and
+    `preview` computes on the CPU."""
+    src = _SPECULAR_GLSL
+    if language != "glsl":
+        for a, b in _SPECULAR_HLSL_WORDS:
+            src = src.replace(a, b)
+    return src
+
+
 # --------------------------------------------------------------------------- polygonal lights
 
 _LTC_GLSL = """\

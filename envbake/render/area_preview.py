@@ -1,7 +1,7 @@
 """`preview --area-light`: a floor lit by a rectangular light, shaded with the LTC tables on
 the left half and by brute force on the right, with an error inset and a caption.
 
-Scene: the floor y = 0, seen from (0, 1.4, 3.2) looking at (0, 0, -1); strips of perceptual
+Scene: the floor y = 0, seen from (0, 1.5, 3) looking at (0, 0.35, -1.5); strips of perceptual
 roughness running across the image, nearest first; a two-sided rectangular light of radiance
 LIGHT_RADIANCE above the far end, tilted towards the viewer. Every floor pixel is shaded as a
 real-time engine would (the Python API's kernels, lighting/polygon.py):
@@ -89,10 +89,10 @@ def _render(width, height, camera, forward, right, up, tan_half, quad, strips, z
     return out, pixel_ltc, pixel_bf
 
 
-def render(tables, width=768, split=None):
+def render(tables, width=768, split=None, strips=ROUGHNESS_STRIPS):
     """(linear image, LTC pixel radiance, brute-force pixel radiance) of the scene: LTC left
     of column `split` (default: the middle), brute force right of it; split = -1: both
-    everywhere."""
+    everywhere. `strips`: the floor's roughness, nearest strip first."""
     height = width // 2
     split = width // 2 if split is None else split
     camera = np.array(CAMERA)
@@ -103,7 +103,7 @@ def render(tables, width=768, split=None):
     up = np.cross(right, forward)
     t1, t2 = (np.ascontiguousarray(t, np.float64) for t in tables)
     return _render(width, height, camera, forward, right, up, math.tan(math.radians(30.0)),
-                   light_quad(), np.array(ROUGHNESS_STRIPS), FLOOR_Z[0], FLOOR_Z[1], t1, t2,
+                   light_quad(), np.array(strips, np.float64), FLOOR_Z[0], FLOOR_Z[1], t1, t2,
                    BRUTE_FORCE_GRID, split)
 
 

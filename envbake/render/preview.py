@@ -24,7 +24,9 @@ from numba import njit, prange
 from ..config import NJIT, NJIT_PARALLEL
 from ..errors import InputError
 from ..lighting.harmonics import normalisation, sh_eval
+from ..pipeline.conventions import CONVENTIONS
 from ..pipeline.inputs import read_cube_levels, read_table
+from ..sphere import frames
 from ..sphere.resample import (Source, bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_cube,
                                to_latlong)
 
@@ -44,6 +46,8 @@ class BakeData:
     source: str
     settings: str = ""
     exponents: list = None       # a Phong chain's exponent per level (--lobe phong)
+    conventions: dict = None     # manifest.json's `conventions`
+    ltc_files: tuple = None      # the bake's LTC tables (ltc_1, ltc_2), when it has them
 
 
 # A Phong chain is shaded as Phong-prefiltered maps are: F0 times the level, no split-sum
@@ -77,8 +81,12 @@ def _manifest_part(manifest_path, manifest):
     if spec.get("lobe", "ggx") == "phong":
         exponents = [float(level["exponent"]) for level in spec["levels"]]
         settings = "Phong " + settings
+    ltc = outputs.get("ltc")
+    ltc_files = tuple(str(f) for f in ltc["file"]) if ltc else None
+    if ltc_files is not None and len(ltc_files) != 2:
+        raise ValueError("the LTC output does not name two tables")
     return (str(spec["file"]), str(lut_out["file"]), irr_sh, str(manifest["sources"][0]["path"]),
-            settings, exponents)
+            settings, exponents, ltc_files)
 
 
 def load_bake(path):
@@ -89,8 +97,9 @@ def load_bake(path):
     try:
         with open(manifest_path, "rb") as f:
             manifest = json.loads(f.read().decode("utf-8"))
-        spec_file, lut_file, irr_sh, source, settings, exponents = _manifest_part(manifest_path,
-                                                                                  manifest)
+        (spec_file, lut_file, irr_sh, source, settings, exponents,
+         ltc_files) = _manifest_part(manifest_path, manifest)
+        conventions = dict(manifest.get("conventions") or {})
     except FileNotFoundError:
         raise InputError(f"{manifest_path}: no such file; give a bake directory, its "
                          "manifest.json, or an environment map") from None
@@ -112,7 +121,8 @@ def load_bake(path):
                              f"{len(specular)} levels")
         lut = PHONG_LUT
     return BakeData(specular=specular, irradiance_sh=irr_sh, lut=lut, source=source,
-                    settings=settings, exponents=exponents)
+                    settings=settings, exponents=exponents, conventions=conventions,
+                    ltc_files=ltc_files and tuple(os.path.join(folder, f) for f in ltc_files))
 
 
 def bake_in_memory(env, lobe="ggx"):
@@ -131,7 +141,17 @@ def bake_in_memory(env, lobe="ggx"):
                 + (f"; LUT {lut.shape[0]}^2" if lobe == "ggx" else ""))
     return BakeData(specular=chain, irradiance_sh=c.irradiance, lut=lut, source=env.source,
                     settings=settings,
-                    exponents=phong_exponents(len(chain)) if lobe == "phong" else None)
+                    exponents=phong_exponents(len(chain)) if lobe == "phong" else None,
+                    conventions=dict(CONVENTIONS, frame=_frame_of(env)))
+
+
+def _frame_of(env):
+    """The frame record of manifest.json for an environment turned by the frame options."""
+    options = frames.options_for(env.frame)
+    if options is not None:
+        return frames.describe(*options)
+    return {"matrix": np.asarray(env.frame).round(12).tolist(),
+            "meaning": "world direction = matrix @ file direction"}
 
 
 # --------------------------------------------------------------------------- rendering

@@ -1,0 +1,43 @@
+"""envbake view: the bake in one self-contained HTML page, rendered live with WebGL2."""
+import os
+
+import click
+
+from .options import environment_options, input_stem, load, output_path, say_written
+
+
+@click.command("view")
+@click.argument("source", type=click.Path())
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="Output page. Default: <name>_view.html in the current directory.")
+@click.option("--size", type=int, default=None,
+              help="Lower the specular chain to at most SIZE texels a side (a power of two; "
+                   "level i at most SIZE/2^i) for a smaller file.")
+@click.option("--ltc", is_flag=True,
+              help="For an environment map, or a bake without LTC tables: fit the tables in "
+                   "memory (about 20 s) so that the page shows the area light.")
+@click.option("--open", "open_", is_flag=True, help="Open the page in the default browser.")
+@environment_options
+def command(source, output, size, ltc, open_, environment):
+    """Write one HTML file (WebGL2, no network, every byte inside) that renders a bake (a
+    directory or its manifest.json), or an environment map baked in memory with the
+    defaults: spheres with roughness, metalness and exposure sliders, the chain's levels as
+    background, and, with LTC tables, a rectangular light over a floor.
+
+    \b
+      $ envbake bake data_synthetic/sky_sun.hdr -o out/sky --ltc && envbake view out/sky
+      $ envbake view sky.hdr -o sky.html --size 128 --open
+    """
+    import envbake
+    from envbake.errors import UsageError
+    if size is not None and (size < 1 or size & (size - 1)):
+        raise UsageError(f"--size {size} is not a power of two")
+    name = os.path.dirname(source) if source.lower().endswith(".json") else source
+    target = output_path(output, [source], fixed=f"{input_stem(name)}_view.html")
+    is_bake = os.path.isdir(source) or source.lower().endswith(".json")
+    envbake.view(source if is_bake else load(source, environment), target, size=size, ltc=ltc)
+    say_written(output, target)
+    if open_:
+        import pathlib
+        import webbrowser
+        webbrowser.open(pathlib.Path(target).resolve().as_uri())

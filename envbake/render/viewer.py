@@ -1,0 +1,118 @@
+"""`view`: one self-contained HTML file that renders a bake live with WebGL2.
+
+Everything is inside the file: the page (viewer.html), its script (viewer.js), the shaders
+(envbake's published GLSL: `envbakeIrradiance` from the SH rows, `envbakeSpecular`, and the
+polygonal-light functions of `envbake ltc --format glsl` when the bake has LTC tables) and
+the data, base64-encoded:
+
+    +--------------------------------------------------------------------------+
+    |  chain   every level, face-major within a level, face rows top first,    |
+    |          RGB half floats (IEEE binary16, little-endian), |x| <= 65504     |
+    |  lut     the BRDF LUT's (scale, bias), RG half floats, row 0 first       |
+    |  ltc     the two LTC tables, RGBA half floats, row 0 first (optional)    |
+    +--------------------------------------------------------------------------+
+
+The "row" scene is `preview`'s sphere grid, pixel for pixel (same layout, 2x2 samples per
+pixel, the same ACES fit and sRGB encoding), so the browser test can hold the GPU to the CPU.
+"""
+import base64
+import html
+import json
+import os
+import re
+from importlib import resources
+
+import numpy as np
+
+from ..errors import UsageError
+from ..io.atomic import write_bytes
+from ..lighting.shaders import irradiance_function, ltc_functions, specular_function
+from ..sphere.resample import downsample_cube
+from .preview import DIELECTRIC_F0, FOV_DEGREES, GOLD_F0, TONEMAP
+
+HALF_MAX = 65504.0
+
+
+def _half_base64(array):
+    """base64 of float32 values as little-endian binary16, clamped to the half range (a
+    texel above it would otherwise be written as Inf)."""
+    half = np.clip(np.asarray(array, np.float32), -HALF_MAX, HALF_MAX).astype("<f2")
+    return base64.b64encode(half.tobytes()).decode("ascii")
+
+
+def reduced_chain(levels, size):
+    """The chain with level i at most size >> i texels a side (halved by exact solid-angle
+    means), keeping every level and so the roughness of each; size None: unchanged."""
+    if size is None:
+        return list(levels)
+    if size < 1 << (len(levels) - 1):
+        raise UsageError(f"--size {size} is too small for a chain of {len(levels)} levels: a cube "
+                         f"map's mip chain needs at least {1 << (len(levels) - 1)} texels a side")
+    out = []
+    for i, level in enumerate(levels):
+        target = max(1, size >> i)
+        level = np.ascontiguousarray(level, np.float32)
+        while level.shape[1] > target:
+            level = downsample_cube(level)
+        out.append(level)
+    return out
+
+
+def _caption(bake):
+    """(title, [lines]) describing the bake: source, settings and the conventions it follows."""
+    title = f"envbake view of {os.path.basename(bake.source)}"
+    lines = [f"source: {bake.source}", f"bake: {bake.settings}"]
+    c = bake.conventions or {}
+    if bake.exponents is not None:
+        lines.append("levels: Phong lobes, n = " + ", ".join(f"{n:g}" for n in bake.exponents)
+                     + " (specular = F0 x the level, no LUT)")
+    elif "specular" in c:
+        lines.append(f"levels: {c['specular']}")
+    if "irradiance" in c:
+        lines.append(f"diffuse: {c['irradiance']}")
+    frame = c.get("frame")
+    if isinstance(frame, dict):
+        lines.append(f"frame: rotate {frame.get('rotate_degrees', 0):g} deg, up {frame.get('up')}, "
+                     f"mirror {frame.get('mirror')} ({frame.get('meaning', '')})")
+    if "world" in c:
+        lines.append(f"world: {c['world']}")
+    lines.append(f"tone mapping: {TONEMAP}, then sRGB")
+    return title, lines
+
+
+def view_html(bake, ltc=None, size=None):
+    """The page (str) of a preview.BakeData, with the LTC tables (t1, t2) when given; `size`
+    lowers the chain (see reduced_chain)."""
+    chain = reduced_chain(bake.specular, size)
+    levels = [np.ascontiguousarray(lv[..., :3], np.float32) for lv in chain]
+    lut = np.ascontiguousarray(bake.lut[..., :2], np.float32)
+    title, lines = _caption(bake)
+    shaders = irradiance_function(bake.irradiance_sh.tolist(), "glsl") + "\n" + specular_function("glsl")
+    payload = {
+        "title": title,
+        "caption": lines,
+        "chain": {"sizes": [int(lv.shape[1]) for lv in levels],
+                  "data": _half_base64(np.concatenate([lv.ravel() for lv in levels]))},
+        "lut": {"size": [int(lut.shape[1]), int(lut.shape[0])], "data": _half_base64(lut)},
+        "columns": [float(r) for r in np.linspace(0.0, 1.0, 6)],
+        "f0": [list(DIELECTRIC_F0), list(GOLD_F0)],
+        "fovDegrees": FOV_DEGREES,
+        "phong": bake.exponents is not None,
+        "shaders": shaders,
+    }
+    if ltc is not None:
+        t1, t2 = (np.ascontiguousarray(t[..., :4], np.float32) for t in ltc)
+        payload["ltc"] = {"size": [int(t1.shape[1]), int(t1.shape[0])],
+                          "data": [_half_base64(t1), _half_base64(t2)]}
+        payload["shaders"] += "\n" + ltc_functions("glsl", int(t1.shape[0]))
+    page = resources.files(__package__).joinpath("viewer.html").read_text("utf-8")
+    script = resources.files(__package__).joinpath("viewer.js").read_text("utf-8")
+    # JSON inside <script>: no "<" at all, so nothing in it can close or comment the element
+    data = json.dumps(payload, separators=(",", ":")).replace("<", "\\u003c")
+    parts = {"title": html.escape(title), "data": data, "script": script}
+    return re.sub(r"\{\{(title|data|script)\}\}", lambda m: parts[m.group(1)], page)
+
+
+def write_view(target, bake, ltc=None, size=None):
+    """Write the page for `bake` to `target` (a temporary file, then renamed)."""
+    write_bytes(target, view_html(bake, ltc, size).encode("utf-8"))

@@ -1,0 +1,45 @@
+"""A real browser for the tests: Debian's chromium, headless, WebGL2 through SwiftShader,
+driven by npm's puppeteer-core (pointed at that binary: no browser download) with
+tests/browser/drive.mjs. Pages are opened from file:// (the viewer must work offline) or
+from a server on 127.0.0.1 only."""
+import base64
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+
+import numpy as np
+
+from clients import node_package, unavailable
+
+PUPPETEER = "puppeteer-core"
+PUPPETEER_VERSION = "24.40.0"          # .ci/run installs this one
+DRIVER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "browser", "drive.mjs")
+
+
+def chromium():
+    exe = os.environ.get("ENVBAKE_CHROMIUM") or shutil.which("chromium")
+    if exe is None:
+        unavailable("chromium", "apt-get install chromium (or set ENVBAKE_CHROMIUM)")
+    return exe
+
+
+def drive(page, steps, out_dir, timeout=300):
+    """Open `page` (a file path or an http://127.0.0.1 URL) and run the steps of drive.mjs;
+    the {results, console, pageErrors, requests, failure?} it reports."""
+    module = os.path.join(node_package(PUPPETEER), "lib", "esm", "puppeteer", "puppeteer-core.js")
+    url = page if "://" in str(page) else pathlib.Path(page).resolve().as_uri()
+    report = os.path.join(out_dir, "browser_report.json")
+    subprocess.run(["node", DRIVER, pathlib.Path(module).as_uri(), chromium(), url,
+                    json.dumps(steps), report], check=True, timeout=timeout)
+    with open(report) as f:
+        return json.load(f)
+
+
+def png_pixels(data_url, path):
+    """(H, W, 3) uint8 of a PNG data URL (a canvas read back), kept at `path`."""
+    import OpenImageIO as oiio
+    with open(path, "wb") as f:
+        f.write(base64.b64decode(data_url.split(",", 1)[1]))
+    return np.asarray(oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8))[..., :3]
