@@ -383,6 +383,8 @@ void main()
       if (b.dataset.mode === "floor") b.disabled = !ltc;
     });
     document.getElementById("lightControls").style.display = state.mode === "floor" ? "" : "none";
+    document.getElementById("materialControls").style.display = state.mode === "row" ? "none" : "";
+    backgroundSlider.parentElement.style.display = state.mode === "floor" ? "none" : "";
     document.getElementById("hint").textContent = {
       row: "The preview's grid: dielectric (F0 0.04, white) above, gold below, roughness 0 .. 1 " +
            "left to right. Drag to turn the view.",
