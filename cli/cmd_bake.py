@@ -36,13 +36,15 @@ from .progress import level_progress
 @click.option("--ltc", is_flag=True, help="Add the LTC tables for polygonal lights (ltc_1, ltc_2).")
 @click.option("--ltc-size", type=click.IntRange(2, 1024), default=64, show_default=True,
               help="Size of the LTC tables.")
+@click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
+              help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
 @dds_header_option
 @environment_options
 def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, lobe,
             phong_exponents, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, ltc, ltc_size, dds_header, environment):
+            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -83,7 +85,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
                      lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,
                      cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
-                     dds_header=dds_header,
+                     dds_header=dds_header, multitap=int(multitap) if multitap else None,
                      sanitize=environment["sanitize"], input_space=environment["input_space"],
                      output_space=environment["output_space"], rotate=environment["rotate"],
                      up=environment["up"], mirror=environment["mirror"],

@@ -1,4 +1,6 @@
 """envbake lut: the split-sum BRDF lookup table."""
+import os
+
 import click
 
 from .options import dds_header_option, emit_text, output_option, output_path, say_written
@@ -17,8 +19,11 @@ from .options import dds_header_option, emit_text, output_option, output_path, s
               default="rg16f", show_default=True,
               help="DDS pixel format (rgba16f/rgba32f with --cloth), or a shader language: the "
                    "split-sum lookup envbakeSpecular (to -o, or standard output).")
+@click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
+              help="Also write envbake's K-tap table beside the LUT (<stem>_multitapK.<ext>, "
+                   ".dds/.ktx2/.exr): the taps of envbakeSpecularMultitap.")
 @dds_header_option
-def command(output, size, samples, multiscatter, cloth, format_, dds_header):
+def command(output, size, samples, multiscatter, cloth, format_, multitap, dds_header):
     """Write the split-sum BRDF LUT: column NoV = (c+.5)/N, row 0 first = roughness (r+.5)/N.
 
     R = scale, G = bias: specular = prefiltered * (F0 * R + G). Written as .exr (float32),
@@ -35,8 +40,16 @@ def command(output, size, samples, multiscatter, cloth, format_, dds_header):
         emit_text(output, specular_function(format_))
         return
     import envbake
-    from envbake.pipeline.outputs import write_lut
-    lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
+    from envbake.pipeline.outputs import multitap_path, write_lut, write_multitap
     target = output_path(output, [], fixed="brdf_lut.dds")
+    taps = multitap_path(target, int(multitap)) if multitap else None
+    if taps and not taps.lower().endswith((".dds", ".ktx2", ".exr")):
+        from envbake.errors import UsageError
+        raise UsageError(f"--multitap: the table is written as .dds, .ktx2 or .exr beside the "
+                         f"LUT, not {os.path.splitext(taps)[1] or 'no extension'}; give -o X.dds")
+    lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
     write_lut(target, lut, format_, dds_header, multiscatter=multiscatter)
     say_written(output, target)
+    if taps:
+        write_multitap(taps, int(multitap))
+        say_written(output, taps)

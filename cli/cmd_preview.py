@@ -19,8 +19,19 @@ from .options import environment_options, input_stem, load, output_path, say_wri
 @click.option("--lobe", type=click.Choice(["ggx", "phong"]), default="ggx", show_default=True,
               help="For an environment map baked in memory: GGX, or Phong's lobes (cmft's "
                    "phongbrdf exponents, one column per level).")
+@click.option("--specular-method", type=click.Choice(["split-sum", "dominant", "multitap"]),
+              default="split-sum", show_default=True,
+              help="How the spheres read the chain: one lookup at r, Frostbite's dominant "
+                   "direction, or envbake's multi-tap table.")
+@click.option("--taps", type=click.Choice(["2", "3", "4"]), default="4", show_default=True,
+              help="Taps of the multi-tap table (--specular-method multitap, --compare-methods).")
+@click.option("--compare-methods", is_flag=True,
+              help="Instead: one sphere (roughness 0.5, specular only) by split-sum, dominant, "
+                   "multitap and the brute force over the source, with error maps (needs the "
+                   "source: an environment map, or a bake whose source file is there).")
 @environment_options
-def command(source, output, exposure, width, area_light, lobe, environment):
+def command(source, output, exposure, width, area_light, lobe, specular_method, taps,
+            compare_methods, environment):
     """Render spheres lit by a bake (a directory or its manifest.json), or by an environment
     map baked in memory with the defaults; or, for LTC tables (`envbake ltc`'s output) or
     with --area-light, a floor lit by a rectangular light, the LTC on the left and the brute
@@ -31,6 +42,7 @@ def command(source, output, exposure, width, area_light, lobe, environment):
       $ envbake preview sky.hdr --lobe phong
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
       $ envbake ltc -o ltc.exr && envbake preview ltc.exr -o area.png
+      $ envbake preview sky.hdr --compare-methods -o methods.png
     """
     from envbake.errors import UsageError
     from envbake.io.images import write_image
@@ -51,11 +63,24 @@ def command(source, output, exposure, width, area_light, lobe, environment):
         image = area_preview_image(tables, width or 768, exposure, shown)
     else:
         from envbake.render.preview import bake_in_memory, load_bake, preview_image
+        env = None
         if os.path.isdir(source) or source.lower().endswith(".json"):
             data = load_bake(source)
         else:
-            data = bake_in_memory(load(source, environment), lobe)
-        image = preview_image(data, width or 1024, exposure)
+            env = load(source, environment)
+            data = bake_in_memory(env, lobe)
+        if compare_methods:
+            from envbake.render.methods_preview import compare_methods_image
+            if env is None:
+                if not os.path.exists(data.source):
+                    raise UsageError(f"--compare-methods needs the bake's source for the brute "
+                                     f"force, and {data.source} is not there; give the "
+                                     "environment map instead")
+                env = load(data.source, environment)
+            image = compare_methods_image(env, data, width or 1024, taps=int(taps),
+                                          exposure=exposure)
+        else:
+            image = preview_image(data, width or 1024, exposure, specular_method, int(taps))
     write_image(target, image, "uint8")
     say_written(output, target)
 

@@ -26,6 +26,7 @@ _LAZY = {
     "phong_polygon": ("api", "phong_polygon"),
     "phong_shade": ("api", "phong_shade"),
     "view": ("api", "view"),
+    "shade_environment": ("api", "shade_environment"),
     "SHCoefficients": ("api", "SHCoefficients"),
     "api": ("api", None),
 }

@@ -10,6 +10,7 @@
     envbake.bake("sky.exr", "out/")                # every file and manifest.json
     result = envbake.check("out/", "sky.exr")      # CheckResult: errors per level, verdict
     envbake.view("out/", "sky_view.html")          # the bake in one offline WebGL2 page
+    L = envbake.shade_environment(spec, lut, n, v, 0.5, method="multitap", taps=4)
 
 The work is done in pipeline/ (reading, the jobs, writing, bake), audit/ (check) and
 render/ (previews); this module only gathers the public names.
@@ -19,12 +20,12 @@ import os
 from .pipeline.inputs import load_environment
 from .pipeline.jobs import (SHCoefficients, brdf_lut, irradiance, ltc_shade, ltc_tables,
                             phong_polygon, phong_shade, polygon_irradiance, prefilter, set_threads,
-                            sh)
+                            sh, shade_environment)
 from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
            "brdf_lut", "bake", "check", "set_threads", "ltc_tables", "ltc_shade",
-           "polygon_irradiance", "phong_polygon", "phong_shade", "view"]
+           "polygon_irradiance", "phong_polygon", "phong_shade", "view", "shade_environment"]
 
 
 def bake(inputs, out_dir, **options):
@@ -59,3 +60,4 @@ def view(source, path, size=None, ltc=False):
     tables = (read_ltc_tables(data.ltc_files[0]) if data.ltc_files else
               ltc_tables(64) if ltc else None)
     write_view(path, data, tables, size)
+

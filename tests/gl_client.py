@@ -151,11 +151,12 @@ class Surfaces(list):
         return self._size
 
 
-def surface_bytes(size, texel_bytes):
+def surface_bytes(size, texel_bytes, height=None):
+    """Bytes of a size x size surface (size x height for a 2D texture)."""
+    height = size if height is None else height
     if texel_bytes is None:                     # BC6H: whole 4 x 4 blocks of 16 bytes
-        blocks = max(1, (size + 3) // 4)
-        return blocks * blocks * 16
-    return size * size * texel_bytes
+        return max(1, (size + 3) // 4) * max(1, (height + 3) // 4) * 16
+    return size * height * texel_bytes
 
 
 def walk_dds(data, cube_index=0):
@@ -177,7 +178,8 @@ def walk_dds(data, cube_index=0):
     mips = max(1, mips)
     texel = DDS_FORMATS[dxgi][0]
     sizes = [max(1, width >> m) for m in range(mips)]
-    per_face = [surface_bytes(s, texel) for s in sizes]
+    per_face = [surface_bytes(s, texel, None if cube else max(1, height >> m))
+                for m, s in enumerate(sizes)]
     faces = 6 if cube else 1
     pos = offset + cube_index * faces * sum(per_face)
     table = [[None] * faces for _ in range(mips)]
@@ -201,7 +203,7 @@ def walk_ktx2(data, cube_index=0):
     for m in range(max(1, levels)):
         offset, length, _ = struct.unpack("<3Q", data[80 + 24 * m:104 + 24 * m])
         size = max(1, width >> m)
-        per_face = surface_bytes(size, texel)
+        per_face = surface_bytes(size, texel, None if faces == 6 else max(1, height >> m))
         assert length == per_face * faces * max(1, layers)
         start = offset + cube_index * faces * per_face
         table.append(Surfaces([data[start + f * per_face:start + (f + 1) * per_face]

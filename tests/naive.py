@@ -222,6 +222,27 @@ def phong_brute_force(kind, pixels, out_dirs, exponent, chunk=256):
                             chunk)
 
 
+def ggx_specular_brute_force(kind, pixels, normals, views, roughness, chunk=32):
+    """The specular of a GGX surface with F = 1, summed over every source texel, for each
+    (n, v): sum L(l) D(h) G2(v, l) / (4 n.v) omega over n.l > 0, with the height-correlated
+    G2 = 1 / (1 + Lambda(v) + Lambda(l)) and n.h = (n.v + n.l) / |v + l|."""
+    d, omega, L = source_texels(kind, pixels)
+    n = normals.reshape(-1, 3)
+    v = views.reshape(-1, 3)
+    r = np.broadcast_to(np.asarray(roughness, np.float64), normals.shape[:-1]).ravel()
+    out = np.empty((n.shape[0], 3))
+    for s in range(0, n.shape[0], chunk):
+        ns, vs, a = n[s:s + chunk], v[s:s + chunk], (r[s:s + chunk] ** 2)[:, None]
+        NoL = ns @ d.T
+        VoL = vs @ d.T
+        NoV = np.sum(ns * vs, axis=1)[:, None]
+        NoH = (NoV + NoL) / np.sqrt(np.maximum(2 + 2 * VoL, 1e-12))
+        g2 = 1 / (1 + smith_lambda(NoV, a) + smith_lambda(NoL, a))
+        f = np.where(NoL > 0, ggx_d(np.clip(NoH, 0, 1), a) * g2 / (4 * NoV), 0)
+        out[s:s + chunk] = (f * omega) @ L
+    return out.reshape(normals.shape)
+
+
 def charlie_dfg(size, n_theta=2048, n_phi=256):
     """The sheen term per texel centre: integral of D_charlie(h) V_neubelt NoL dl, written in
     h: 4 VoH dh, on a midpoint grid over the hemisphere of h (phi in [0, pi], doubled)."""

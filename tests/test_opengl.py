@@ -10,7 +10,7 @@ import pytest
 
 from envbake.io.dds import read_dds
 from envbake.io.ktx2 import read_ktx2
-from envbake.render.preview import _lut_lookup
+from envbake.lighting.specular_lookup import lut_lookup as _lut_lookup
 from envbake.sphere.resample import pad_pyramid, sample_cube_trilinear
 
 from conftest import DATA, invoke

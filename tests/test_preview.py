@@ -25,7 +25,7 @@ def _pixels_on_sphere(lay, row, col, count=40, seed=0):
 
 
 def _lut_at(lut, NoV, roughness):
-    from envbake.render.preview import _lut_lookup
+    from envbake.lighting.specular_lookup import lut_lookup as _lut_lookup
     return _lut_lookup(lut, NoV, roughness)
 
 

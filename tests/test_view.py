@@ -216,15 +216,20 @@ def test_specular_function_compiles_with_glslang(tmp_path, language):
     src = invoke("lut", "--format", language).stdout
     if language == "glsl":
         src = "#version 430\n" + src + """
-uniform samplerCube c; uniform sampler2D l; out vec4 o;
-void main() { o = vec4(envbakeSpecular(c, l, 6.0, vec3(0,0,1), vec3(0,0.6,0.8), 0.5, vec3(0.04)), 1.0); }
+uniform samplerCube c; uniform sampler2D l; uniform sampler2D t; out vec4 o;
+void main() { vec3 n = vec3(0,0,1), v = vec3(0,0.6,0.8), f0 = vec3(0.04);
+  o = vec4(envbakeSpecular(c, l, 6.0, n, v, 0.5, f0) + envbakeSpecularDominant(c, l, 6.0, n, v, 0.5, f0)
+           + envbakeSpecularMultitap(c, l, t, n, v, 0.5, f0), 1.0); }
 """
         path, args = tmp_path / "s.frag", []
     else:
         src += """
-TextureCube c : register(t0); Texture2D l : register(t1); SamplerState s : register(s0);
+TextureCube c : register(t0); Texture2D l : register(t1); Texture2D t : register(t2);
+SamplerState s : register(s0);
 float4 main(float4 pos : SV_Position) : SV_Target {
-  return float4(envbakeSpecular(c, l, s, 6.0, float3(0,0,1), float3(0,0.6,0.8), 0.5, float3(0.04,0.04,0.04)), 1.0);
+  float3 n = float3(0,0,1), v = float3(0,0.6,0.8), f0 = float3(0.04,0.04,0.04);
+  return float4(envbakeSpecular(c, l, s, 6.0, n, v, 0.5, f0) + envbakeSpecularDominant(c, l, s, 6.0, n, v, 0.5, f0)
+                + envbakeSpecularMultitap(c, l, t, s, n, v, 0.5, f0), 1.0);
 }
 """
         path, args = tmp_path / "s.hlsl", ["-V", "-D", "-e", "main", "-o", str(tmp_path / "s.spv")]

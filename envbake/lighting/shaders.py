@@ -59,10 +59,11 @@ def irradiance_function(coefficients, language="glsl", name="envbakeIrradiance")
 
 
 _SPECULAR_GLSL = """\
-// envbake: the split-sum specular of an environment bake (Karis 2013): the prefiltered chain
-// in the reflected direction at lod = roughness (L - 1), times F0 scale + bias read from the
-// BRDF LUT at (NoV, roughness) (R = scale, G = bias). N, V: unit world-space vectors
-// (right-handed, +Y up); levels: the chain's L; trilinear, seamless cube filtering.
+// envbake: the specular of an environment bake for a GGX surface, three ways (README,
+// "Specular lookups"). N, V: unit world-space vectors (right-handed, +Y up); levels: the
+// chain's L; trilinear, seamless cube filtering; the BRDF LUT at (NoV, roughness) holds
+// R = scale, G = bias.
+// Split sum (Karis 2013): the chain in the reflected direction at lod = roughness (L - 1).
 vec3 envbakeSpecular(samplerCube prefiltered, sampler2D brdfLut, float levels, vec3 N, vec3 V,
                      float roughness, vec3 f0)
 {
@@ -71,21 +72,67 @@ vec3 envbakeSpecular(samplerCube prefiltered, sampler2D brdfLut, float levels, v
     vec2 ab = texture(brdfLut, vec2(NoV, roughness)).rg;
     return textureLod(prefiltered, R, roughness * (levels - 1.0)).rgb * (f0 * ab.x + ab.y);
 }
+
+// Dominant direction (Lagarde & de Rousiers 2014): the one lookup moved towards N.
+vec3 envbakeSpecularDominant(samplerCube prefiltered, sampler2D brdfLut, float levels, vec3 N,
+                             vec3 V, float roughness, vec3 f0)
+{
+    float NoV = max(dot(N, V), 1e-4);
+    vec3 R = reflect(-V, N);
+    float a = roughness * roughness;
+    vec3 D = normalize(mix(N, R, (1.0 - a) * (sqrt(1.0 - a) + a)));
+    vec2 ab = texture(brdfLut, vec2(NoV, roughness)).rg;
+    return textureLod(prefiltered, D, roughness * (levels - 1.0)).rgb * (f0 * ab.x + ab.y);
+}
+
+// Multi-tap (envbake's fit): K lookups at normalize(mix(N, R, s_k)), lod_k, weight w_k, read
+// from the taps table (`envbake lut --multitap K`): a G x KG texture, RGBA = (s, lod, w, 0),
+// tap k in rows kG .. kG + G - 1, node (i, j) at NoV = i/(G-1), roughness = j/(G-1); linear
+// filtering, clamp to edge. The lods are those of the chain the table was fitted for.
+vec3 envbakeSpecularMultitap(samplerCube prefiltered, sampler2D brdfLut, sampler2D taps, vec3 N,
+                             vec3 V, float roughness, vec3 f0)
+{
+    float NoV = max(dot(N, V), 1e-4);
+    vec3 R = reflect(-V, N);
+    vec2 ab = texture(brdfLut, vec2(NoV, roughness)).rg;
+    vec2 size = vec2(textureSize(taps, 0));
+    float G = size.x;
+    int K = int(size.y / G + 0.5);
+    vec2 node = clamp(vec2(NoV, roughness), 0.0, 1.0) * (G - 1.0) + 0.5;
+    vec3 sum = vec3(0.0);
+    for (int k = 0; k < K; ++k) {
+        vec3 tap = texture(taps, vec2(node.x / G, (node.y + float(k) * G) / size.y)).rgb;
+        sum += tap.z * textureLod(prefiltered, normalize(mix(N, R, tap.x)), tap.y).rgb;
+    }
+    return sum * (f0 * ab.x + ab.y);
+}
 """
 
 _SPECULAR_HLSL_WORDS = (
+    ("samplerCube prefiltered, sampler2D brdfLut, sampler2D taps",
+     "TextureCube prefiltered, Texture2D brdfLut, Texture2D taps, SamplerState linearClamp"),
     ("samplerCube prefiltered, sampler2D brdfLut",
      "TextureCube prefiltered, Texture2D brdfLut, SamplerState linearClamp"),
     ("texture(brdfLut, vec2(NoV, roughness)).rg",
      "brdfLut.SampleLevel(linearClamp, float2(NoV, roughness), 0.0).rg"),
     ("textureLod(prefiltered, R, roughness * (levels - 1.0))",
      "prefiltered.SampleLevel(linearClamp, R, roughness * (levels - 1.0))"),
+    ("textureLod(prefiltered, D, roughness * (levels - 1.0))",
+     "prefiltered.SampleLevel(linearClamp, D, roughness * (levels - 1.0))"),
+    ("vec2 size = vec2(textureSize(taps, 0));",
+     "float2 size; taps.GetDimensions(size.x, size.y);"),
+    ("texture(taps, vec2(node.x / G, (node.y + float(k) * G) / size.y))",
+     "taps.SampleLevel(linearClamp, float2(node.x / G, (node.y + float(k) * G) / size.y), 0.0)"),
+    ("textureLod(prefiltered, normalize(mix(N, R, tap.x)), tap.y)",
+     "prefiltered.SampleLevel(linearClamp, normalize(lerp(N, R, tap.x)), tap.y)"),
+    ("normalize(mix(N, R,", "normalize(lerp(N, R,"),
+    ("vec3 sum = vec3(0.0);", "float3 sum = (float3)0.0;"),
     ("vec2", "float2"), ("vec3", "float3"))
 
 
 def specular_function(language="glsl"):
-    """GLSL (4.x / ES 3) or HLSL source of `envbakeSpecular`: the lookup README documents and
-    `preview` computes on the CPU."""
+    """GLSL (4.x / ES 3) or HLSL source of envbakeSpecular (split sum), envbakeSpecularDominant
+    and envbakeSpecularMultitap: what lighting/specular_lookup.py computes on the CPU."""
     src = _SPECULAR_GLSL
     if language != "glsl":
         for a, b in _SPECULAR_HLSL_WORDS:

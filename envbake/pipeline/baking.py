@@ -25,7 +25,7 @@ from .conventions import CONVENTIONS
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, ltc_tables, prefilter, sh
 from .outputs import (LTC_AXES, LTC_TABLE_KINDS, exr_pixel_type, ltc_paths, refuse_inputs,
-                      write_cube, write_ltc, write_lut)
+                      write_cube, write_ltc, write_multitap, write_lut)
 
 def file_sha256(path):
     h = hashlib.sha256()
@@ -51,7 +51,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          multiscatter=False, cloth=False, cube_format="rgba16f", bc6h_quality="basic",
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
-         up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None):
+         up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
     if format not in ("dds", "ktx2", "exr"):
@@ -62,6 +62,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     if not inputs:
         raise UsageError("bake needs at least one input")
     levels = default_levels(size) if levels is None else levels
+    multitap_name = _multitap_name(multitap, levels, lobe, f".{format}")
     chain_attributes, level_records = chain_description(levels, lobe, phong_exponents, size)
     ext = f".{format}"
     lut_name = "brdf_lut" + ext
@@ -69,7 +70,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     ltc_names = [os.path.basename(p) for p in ltc_paths("ltc" + ext)] if ltc else []
     refuse_inputs([os.path.join(out_dir, name) for name in
                    ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json",
-                    *ltc_names)], inputs)
+                    *ltc_names, *([multitap_name] if multitap else []))], inputs)
     os.makedirs(out_dir, exist_ok=True)
     sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
     for path in inputs:
@@ -108,6 +109,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
     if ltc:
         write_ltc(os.path.join(out_dir, "ltc" + ext), ltc_tables(ltc_size), ltc_format)
+    multitap_record = write_multitap(os.path.join(out_dir, multitap_name), multitap) if multitap else None
 
     pixel_format = exr_pixel_type(cube_format) if format == "exr" else cube_format
     lut_pixel = ("float" if format == "exr" else
@@ -146,11 +148,26 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                "pixel_format": ltc_format if format != "exr" else exr_pixel_type(ltc_format),
                "size": ltc_size, "tables": dict(zip(ltc_names, LTC_TABLE_KINDS)),
                "axes": LTC_AXES, "brdf": "GGX, height-correlated Smith, cosine included, F = 1",
-               "specular": "LTC form factor x (F0 t2.x + (F90 - F0) t2.y)"}] if ltc else []),
+               "specular": "LTC form factor x (F0 t2.x + (F90 - F0) t2.y)"}] if ltc else [])
+        + ([dict(multitap_record, container=format)] if multitap else []),
     }
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
     return manifest
+
+
+def _multitap_name(taps, levels, lobe, ext):
+    """multitap<K><ext>, after checking that envbake has a table for this chain."""
+    if not taps:
+        return None
+    from ..lighting.multitap import LEVELS, TAP_COUNTS
+    if taps not in TAP_COUNTS:
+        raise UsageError(f"--multitap {taps}: envbake's tables have "
+                         f"{', '.join(map(str, TAP_COUNTS))} taps")
+    if levels != LEVELS or lobe != "ggx":
+        raise UsageError(f"--multitap: the tables are fitted for a {LEVELS}-level GGX chain, not "
+                         f"{levels} {lobe} levels; bake with --levels {LEVELS} (the default)")
+    return f"multitap{taps}{ext}"
 
 
 def _json_default(value):

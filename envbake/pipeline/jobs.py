@@ -112,3 +112,24 @@ def ltc_tables(size=64):
 def _fitted_ltc(size):
     from ..lighting.ltc import ltc_tables as fit
     return fit(size)
+
+
+def shade_environment(chain, lut, normal, view, roughness, method="split-sum", taps=None):
+    """What a shader computes for the specular of a GGX surface with F = 1 from a chain
+    (`prefilter`'s list of levels) and the BRDF LUT, at unit normals and views (..., 3) and
+    roughness (scalar or (...)): method "split-sum", "dominant" (Frostbite's direction) or
+    "multitap" with envbake's table of `taps` = 2, 3 or 4 (default 4) taps, or a table array
+    (G, G, K, 3). Trilinear, seamless chain lookups, as a GPU does (lighting/specular_lookup.py)."""
+    from ..lighting.multitap import LEVELS, load_table
+    from ..lighting.specular_lookup import shade
+    table = None
+    if method == "multitap":
+        if taps is None or isinstance(taps, int):
+            if len(chain) != LEVELS:
+                from ..errors import UsageError
+                raise UsageError(f"envbake's multi-tap tables are fitted for {LEVELS}-level "
+                                 f"chains, not {len(chain)}")
+            table = load_table(taps or 4)[0]
+        else:
+            table = taps
+    return shade(chain, lut, normal, view, roughness, method, table)

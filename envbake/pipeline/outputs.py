@@ -226,3 +226,31 @@ def write_ltc(path, tables, format="rgba32f"):
         else:
             write_flat(target, table, format, "dx10", attributes)
     return paths
+
+
+def multitap_path(lut_path, taps):
+    """The multi-tap table written beside a LUT: <stem>_multitap<K><ext>."""
+    stem, ext = os.path.splitext(os.fspath(lut_path))
+    return f"{stem}_multitap{taps}{ext}"
+
+
+def write_multitap(path, taps):
+    """Write envbake's K-tap table as the shader's texture (lighting/multitap.py's
+    TEXTURE_LAYOUT), rgba32f .dds/.ktx2 or float .exr; returns its manifest record."""
+    from ..lighting.multitap import LEVELS, TEXTURE_LAYOUT, load_table, taps_texture
+    ext = extension(path)
+    if ext not in (".dds", ".ktx2", ".exr"):
+        raise UsageError(f"{path}: a multi-tap table is written as .dds, .ktx2 or .exr, not "
+                         f"{ext or 'no extension'}")
+    table, record = load_table(taps)
+    attributes = {"envbake:kind": f"multi-tap table, K = {taps}", "envbake:axes": TEXTURE_LAYOUT,
+                  "envbake:levels": str(LEVELS)}
+    tex = taps_texture(table)
+    if ext == ".exr":
+        images.write_image(path, tex, "float", attributes)
+    else:
+        write_flat(path, tex, "rgba32f", "dx10", attributes)
+    return {"file": os.path.basename(path), "kind": "multitap", "taps": taps,
+            "grid": int(table.shape[0]), "levels": LEVELS,
+            "pixel_format": "float" if ext == ".exr" else "rgba32f", "layout": TEXTURE_LAYOUT,
+            "tap": record["tap"]}

@@ -8,6 +8,9 @@ columns: perceptual roughness 0 .. 1. Orthographic spheres seen from +Z (v = (0,
     |                                * (F0 * LUT.scale + LUT.bias)             |
     +--------------------------------------------------------------------------+
 
+(with --specular-method dominant or multitap, the prefiltered term is that method's lookup:
+lighting/specular_lookup.py)
+
 with E/pi from the SH coefficients, the prefiltered cube sampled trilinearly between levels and
 the LUT bilinearly at (NoV, roughness), as a shader does. Behind the spheres, the environment
 (level 0) through a pinhole camera looking down -Z. Below them, a strip with every prefiltered
@@ -21,14 +24,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..config import NJIT, NJIT_PARALLEL
-from ..errors import InputError
+from ..config import NJIT_PARALLEL
+from ..errors import InputError, UsageError
 from ..lighting.harmonics import normalisation, sh_eval
+from ..lighting.multitap import LEVELS, load_table
+from ..lighting.specular_lookup import METHODS, lut_lookup, prefiltered
 from ..pipeline.conventions import CONVENTIONS
 from ..pipeline.inputs import read_cube_levels, read_table
 from ..sphere import frames
-from ..sphere.resample import (Source, bilinear_clamped, pad_pyramid, sample_cube_trilinear, to_cube,
-                               to_latlong)
+from ..sphere.resample import Source, pad_pyramid, sample_cube_trilinear, to_cube, to_latlong
 
 GOLD_F0 = (1.0, 0.782, 0.344)
 DIELECTRIC_F0 = (0.04, 0.04, 0.04)
@@ -156,24 +160,16 @@ def _frame_of(env):
 
 # --------------------------------------------------------------------------- rendering
 
-@njit(**NJIT)
-def _lut_lookup(lut, NoV, roughness):
-    """Bilinear LUT lookup at uv = (NoV, roughness), texel centres at (i + .5)/N, clamped:
-    (scale, bias)."""
-    fx = NoV * lut.shape[1] - 0.5
-    fy = roughness * lut.shape[0] - 0.5
-    return bilinear_clamped(lut, fx, fy, 0), bilinear_clamped(lut, fx, fy, 1)
-
-
 @njit(**NJIT_PARALLEL)
 def _render(width, height, cols, rows, roughness, f0, albedo, pyr, offsets, sizes, sh_rows,
-            bands, K, lut, supersample, tan_half_fov):
+            bands, K, lut, supersample, tan_half_fov, method, table):
     out = np.zeros((height, width, 3), np.float32)
     cell = width // cols
     radius = 0.42 * cell
     levels = sizes.shape[0]
     for y in prange(height):
         basis = np.empty(bands * bands)
+        taps = np.empty((table.shape[2], 3))
         for x in range(width):
             acc0 = 0.0
             acc1 = 0.0
@@ -190,12 +186,11 @@ def _render(width, height, cols, rows, roughness, f0, albedo, pyr, offsets, size
                     if d2 <= 1.0:
                         nx, ny, nz = lx, ly, math.sqrt(1.0 - d2)
                         NoV = max(nz, 1e-4)
-                        # R = reflect(-v, n), v = (0, 0, 1)
-                        rx, ry, rz = 2.0 * nz * nx, 2.0 * nz * ny, 2.0 * nz * nz - 1.0
                         r = roughness[col]
-                        s0, s1, s2 = sample_cube_trilinear(pyr, offsets, sizes, r * (levels - 1),
-                                                           rx, ry, rz)
-                        scale, bias = _lut_lookup(lut, NoV, r)
+                        # the chain at R = reflect(-v, n), v = (0, 0, 1), or the method's taps
+                        s0, s1, s2 = prefiltered(pyr, offsets, sizes, table, method, nx, ny, nz,
+                                                 0.0, 0.0, 1.0, r, taps)
+                        scale, bias = lut_lookup(lut, NoV, r)
                         sh_eval(bands, K, nx, ny, nz, basis)
                         e0 = 0.0
                         e1 = 0.0
@@ -232,8 +227,9 @@ def sphere_layout(width, cols=6, rows=2):
             "roughness": np.linspace(0.0, 1.0, cols)}
 
 
-def render_spheres(data, width=1024, cols=6, supersample=2):
-    """Linear HDR image (2 * width/cols, width, 3) of the sphere grid, and its layout."""
+def render_spheres(data, width=1024, cols=6, supersample=2, method="split-sum", taps=4):
+    """Linear HDR image (2 * width/cols, width, 3) of the sphere grid, and its layout; the
+    specular lookup by `method` (lighting/specular_lookup.py; multitap with `taps` taps)."""
     lay = sphere_layout(width, cols)
     height = 2 * lay["cell"]
     pyr, offsets, sizes = pad_pyramid([np.ascontiguousarray(lv, np.float32) for lv in data.specular])
@@ -243,8 +239,19 @@ def render_spheres(data, width=1024, cols=6, supersample=2):
     img = _render(width, height, cols, 2, lay["roughness"], f0, albedo, pyr, offsets, sizes,
                   np.ascontiguousarray(data.irradiance_sh, np.float64), bands,
                   normalisation(bands), np.ascontiguousarray(data.lut, np.float32), supersample,
-                  math.tan(math.radians(FOV_DEGREES) / 2))
+                  math.tan(math.radians(FOV_DEGREES) / 2), METHODS.index(method),
+                  _taps_table(method, taps, len(data.specular)))
     return img, lay
+
+
+def _taps_table(method, taps, levels):
+    """The multi-tap table a method needs ((2, 2, 1, 3) zeros for the single-lookup ones)."""
+    if method != "multitap":
+        return np.zeros((2, 2, 1, 3))
+    if levels != LEVELS:
+        raise UsageError(f"--specular-method multitap: envbake's tables are fitted for "
+                         f"{LEVELS}-level chains, and this one has {levels}")
+    return load_table(taps)[0]
 
 
 def level_strip(data, width):
@@ -281,16 +288,17 @@ def caption(width, lines):
     return np.asarray(buf.get_pixels(oiio.FLOAT), np.float32).reshape(height, width, 3)
 
 
-def preview_image(data, width=1024, exposure=0.0):
+def preview_image(data, width=1024, exposure=0.0, method="split-sum", taps=4):
     """The whole picture, tone mapped and sRGB-encoded, (H, width, 3) in [0, 1]."""
-    spheres, _ = render_spheres(data, width)
+    spheres, _ = render_spheres(data, width, method=method, taps=taps)
     strip = level_strip(data, width)
     columns = ("columns roughness 0 .. 1" if data.exponents is None else
                "columns the Phong levels, n = " + ", ".join(f"{n:g}" for n in data.exponents)
                + " (specular F0 x the level)")
     lines = [f"envbake preview of {os.path.basename(data.source)}: rows dielectric (F0 0.04, white) "
              f"and gold; {columns}",
-             f"{data.settings}; tone mapping {TONEMAP}, exposure {exposure:+g} EV; strip: "
-             f"every prefiltered level"]
+             f"{data.settings}; specular lookup {method}"
+             + (f" (K = {taps})" if method == "multitap" else "")
+             + f"; tone mapping {TONEMAP}, exposure {exposure:+g} EV; strip: every prefiltered level"]
     body = tonemap(np.concatenate([spheres, strip]), exposure)
     return np.concatenate([body, caption(width, lines)])
