@@ -589,6 +589,13 @@ def main():
                 f = figures[name][band]
                 out(f"| {band} | {name} | {f['albedo mean']:.4f} | {f['albedo p95']:.4f} | "
                     f"{f['energy']:.4f} | {f['relative centred']:.4f} |")
+        import multitap
+        out()
+        out("### Specular lookups: split-sum, dominant, multi-tap (benchmarks/multitap.py)")
+        out()
+        out(multitap.__doc__.split("\n\n")[1].replace("\n", " "))
+        out()
+        multitap.run(hdris, out)
     shutil.rmtree(tmp, ignore_errors=True)
     with open(args.output, "w") as f:
         f.write("\n".join(lines) + "\n")
@@ -596,7 +603,8 @@ def main():
 
 def smoke(exe, output):
     """Every measuring code path on tiny inputs, for the test that the benchmarks run as
-    installed: whole processes, the phase split, the accuracy against the brute force."""
+    installed: whole processes, the phase split, the accuracy against the brute force, the
+    specular lookups."""
     inputs = make_inputs((64, 128))
     tmp = tempfile.mkdtemp(prefix="envbake-bench-")
     lines = []
@@ -612,6 +620,8 @@ def smoke(exe, output):
     chain, _ = run_chain(inputs["city64"], os.path.join(tmp, "chain.npz"), repeats=1)
     errors = chain_errors(inputs["city64"], chain, {}, per_level=10, level0_texels=50)
     lines.append("chain " + " ".join(f"{e:.4f}" for e in errors))
+    import multitap
+    multitap.run({"city64": inputs["city64"]}, lambda s="": lines.append(s))
     shutil.rmtree(tmp, ignore_errors=True)
     print("\n".join(lines))
     with open(output, "w") as f:

@@ -44,7 +44,6 @@ from numba import njit
 from ..config import NJIT
 from .brdf import d_ggx, v_smith_ggx_correlated
 
-LEVEL0_ALPHA = 0.02             # the L2 fit's stand-in lobe for level 0's delta
 ALPHA_FLOOR = 0.004            # the narrowest lobe the quadrature resolves (g is taken at it below)
 TAP_COUNTS = (2, 3, 4)
 GRID = 16                      # cells along n.v and along roughness, nodes at i/(GRID - 1)
@@ -72,10 +71,10 @@ def lobe_normaliser(alpha):
 
 
 def level_alphas(levels):
-    """alpha of each level of an L-level chain, level 0 (a delta) as LEVEL0_ALPHA."""
+    """alpha of each level of an L-level chain, level 0 (a delta) as a lobe of ALPHA_FLOOR."""
     r = np.arange(levels) / max(levels - 1, 1)
     alphas = r * r
-    alphas[0] = LEVEL0_ALPHA
+    alphas[0] = ALPHA_FLOOR
     return alphas
 
 
@@ -184,7 +183,7 @@ def quadrature(NoV, alpha):
     v = np.array([sin_v, 0.0, NoV])
     r = np.array([-sin_v, 0.0, NoV])
     wide = min(1.0, 1.5 * max(alpha, 0.05))
-    ma, mb, mc = POINTS
+    ma, mb, mc = (2 * m for m in POINTS) if alpha < L1_FROM ** 2 else POINTS
     la, _ = _ggx_reflections(n, v, max(alpha, ALPHA_FLOOR), ma, 0.0)
     lb, _ = _ggx_reflections(r, r, wide, mb, 0.37)
     u1, u2 = _hammersley(mc, 0.71)
