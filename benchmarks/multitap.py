@@ -7,7 +7,7 @@ every source texel (tests/naive.py: D G2 / (4 n.v) with F = 1), L_method what a 
 computes from the default bake (envbake.shade_environment: trilinear chain lookups, the LUT).
 Points: an orthographic camera looking at a sphere from 5 directions (4 on the horizon, 1 from
 45 degrees above); on each, 40 normals per n.v band with n.v uniform in the band and the
-azimuth about the view uniform; 2 roughness values per roughness band.
+azimuth about the view uniform; 2 or 3 roughness values per roughness band.
 """
 import argparse
 import math

@@ -191,8 +191,9 @@ def test_benchmarks_run_as_installed_from_the_checkout(tmp_path):
     assert "| prefilter 256/6 64x32 |" in text and text.count("accuracy") == 1
     mean_errors = [float(x) for x in text.split("accuracy ")[1].split("\n")[0].split()]
     assert len(mean_errors) == 3 and all(0 <= e < 0.1 for e in mean_errors)     # levels 0-2
-    chain = [float(x) for x in text.split("chain ")[1].split()]
+    chain = [float(x) for x in text.split("\nchain ")[1].split("\n")[0].split()]
     assert len(chain) == 6 and all(0 <= e < 0.05 for e in chain), chain   # the specular table's path
+    assert "| multitap K=4 | 9 |" in text and "Targets" in text          # the specular lookups
 
 
 def test_bake_is_byte_identical_wherever_the_checkout_lives(tmp_path):

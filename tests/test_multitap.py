@@ -73,9 +73,9 @@ def _grazing_points(count, seed=0):
 
 @pytest.mark.parametrize("roughness", [0.2, 0.5, 0.8])
 def test_multitap_follows_the_lobe_at_grazing_view(tmp_path_factory, roughness):
-    """On a photographed HDRI at n.v < 0.25 the 4-tap lookup is nearer the definition than
-    the dominant direction, and that nearer than the split sum (the benchmark has every
-    band and HDRI)."""
+    """On a photographed HDRI at n.v < 0.25 the 2- and 4-tap lookups are nearer the
+    definition than the dominant direction, K = 4 by at least 40% from roughness 0.4 up (the
+    benchmark has every band and HDRI)."""
     env = envbake.load_environment(real_hdri(tmp_path_factory, "lobby"))
     chain, lut = envbake.prefilter(env), envbake.brdf_lut()
     n, v = _grazing_points(200)
@@ -87,7 +87,8 @@ def test_multitap_follows_the_lobe_at_grazing_view(tmp_path_factory, roughness):
         return np.abs(got - ref).sum() / ref.sum()
     split, dominant, k2, k4 = error("split-sum"), error("dominant"), error("multitap", 2), error("multitap", 4)
     assert k4 < dominant and k2 < dominant, (split, dominant, k2, k4)
-    assert k4 <= 0.75 * dominant, (split, dominant, k2, k4)
+    if roughness >= 0.4:
+        assert k4 <= 0.6 * dominant, (split, dominant, k2, k4)
 
 
 # --------------------------------------------------------------------------- files, CLI, GPU

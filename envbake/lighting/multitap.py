@@ -32,7 +32,8 @@ negative) come from constrained least squares inside, the integral from a fixed 
 quadrature (points drawn from g, from a wider lobe about r and uniformly; Hammersley, so
 deterministic). Each row of the table is fitted from grazing up to n.v = 1, each node from its
 neighbour along n.v and from the same node one roughness row down (fresh starts, K - 1 taps
-plus one, only at grazing), so that the tables are smooth and a shader can interpolate them.
+plus one, only at grazing), and each node's taps are put in one order (canonical), so that
+the tables are smooth and a shader can interpolate them.
 """
 import json
 import math
@@ -514,7 +515,21 @@ def fit_tables(levels=LEVELS, grid=GRID, counts=TAP_COUNTS, progress=None, rows=
         fitted.append(previous)
         if progress:
             progress(1)
-    return {K: np.stack([[cell[K] for cell in row] for row in fitted]) for K in counts}
+    return {K: canonical(np.stack([[cell[K] for cell in row] for row in fitted])) for K in counts}
+
+
+def canonical(table):
+    """The table with every node's taps in one order, so that the bilinear interpolation
+    between nodes blends like with like: a tap of zero weight moved onto the node's
+    strongest tap (it changes nothing there), then the taps sorted by s, then lod."""
+    table = table.copy()
+    for taps in table.reshape(-1, table.shape[2], 3):
+        live = taps[:, 2] > 1e-4
+        if live.any() and not live.all():
+            strongest = taps[np.argmax(taps[:, 2])].copy()
+            taps[~live, 0], taps[~live, 1], taps[~live, 2] = strongest[0], strongest[1], 0.0
+        taps[:] = taps[np.lexsort((taps[:, 1], taps[:, 0]))]
+    return table
 
 
 # --------------------------------------------------------------------------- the stored tables
