@@ -3,16 +3,15 @@ import os
 
 import click
 
-from .options import environment_options, input_stem, load, output_path, say_written
+from .options import environment_options, input_stem, load, output_path, say_written, size_option
 
 
 @click.command("view")
 @click.argument("source", type=click.Path())
 @click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
               help="Output page. Default: <name>_view.html in the current directory.")
-@click.option("--size", type=int, default=None,
-              help="Lower the specular chain to at most SIZE texels a side (a power of two; "
-                   "level i at most SIZE/2^i) for a smaller file.")
+@size_option(None, "Lower the specular chain to at most SIZE texels a side (level i at most "
+                   "SIZE/2^i) for a smaller file.")
 @click.option("--ltc", is_flag=True,
               help="For an environment map, or a bake without LTC tables: fit the tables in "
                    "memory (about 20 s) so that the page shows the area light.")
@@ -29,9 +28,6 @@ def command(source, output, size, ltc, open_, environment):
       $ envbake view sky.hdr -o sky.html --size 128 --open
     """
     import envbake
-    from envbake.errors import UsageError
-    if size is not None and (size < 1 or size & (size - 1)):
-        raise UsageError(f"--size {size} is not a power of two")
     name = os.path.dirname(source) if source.lower().endswith(".json") else source
     target = output_path(output, [source], fixed=f"{input_stem(name)}_view.html")
     is_bake = os.path.isdir(source) or source.lower().endswith(".json")

@@ -74,7 +74,8 @@ def session(sky_bake, ltc64, tmp_path_factory):
         steps.append(canvas)
         shots[name] = len(steps) + 1          # _open puts two steps first
     shot("row", {"eval": f"window.envbakeViewer.set({{width: {WIDTH}}})"})
-    shot("brighter", _slider("exposure", 1.5))
+    shot("row multitap", {"eval": "window.envbakeViewer.set({lookup: 'multitap'})"})
+    shot("brighter", {"eval": "window.envbakeViewer.set({lookup: 'split-sum'})"}, _slider("exposure", 1.5))
     shot("sphere", {"key": "r"}, {"eval": f"window.envbakeViewer.set({{width: {WIDTH}}})"},
          {"key": "2"}, draw)
     shot("metal", {"key": "m"}, draw)
@@ -105,6 +106,17 @@ def test_row_matches_preview(session, sky_bake):
     assert got.shape == linear.shape
     mean, p999 = _compare(_srgb8(linear), got, session["folder"], "row")
     assert mean <= ROW_MEAN_TOLERANCE and p999 <= ROW_P999_TOLERANCE, (mean, p999, session["folder"])
+
+
+def test_row_multitap_matches_preview(session, sky_bake):
+    """The same grid read by envbakeSpecularMultitap (the 4-tap table in the page, as half
+    floats) against preview's CPU rendering with --specular-method multitap."""
+    linear, _ = render_spheres(load_bake(sky_bake), WIDTH, method="multitap", taps=4)
+    mean, p999 = _compare(_srgb8(linear), session["shots"]["row multitap"], session["folder"],
+                          "row_multitap")
+    assert mean <= ROW_MEAN_TOLERANCE and p999 <= ROW_P999_TOLERANCE, (mean, p999, session["folder"])
+    split = session["shots"]["row"].astype(int)
+    assert np.abs(session["shots"]["row multitap"].astype(int) - split).mean() > 0.2   # it reads differently
 
 
 def test_floor_matches_area_preview(session, ltc64):

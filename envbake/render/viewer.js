@@ -6,6 +6,7 @@
 //   sphere  one sphere with the roughness, metalness and base colour sliders
 //   floor   the floor y = 0 lit by a rectangular light: Lambert's form factor and the LTC
 //           specular (envbake's polygonal-light functions), when the bake has LTC tables
+// The spheres read the chain by split sum, dominant direction or the 4-tap table (lookup).
 // Tone mapping: ACES filmic (Narkowicz 2015) of radiance x 2^EV, then sRGB, as `preview`.
 (function () {
   const bake = JSON.parse(document.getElementById("bake").textContent);
@@ -81,6 +82,7 @@
   }
   const lut = table(bake.lut, bake.lut.data, 2);
   const ltc = bake.ltc ? bake.ltc.data.map((data) => table(bake.ltc, data, 4)) : null;
+  const taps = bake.taps ? table(bake.taps, bake.taps.data, 4) : null;
 
   // ------------------------------------------------------------------------- shaders
 
@@ -93,6 +95,8 @@ void main() {
   const SCENE = `
 uniform samplerCube prefiltered;
 uniform sampler2D brdfLut;
+uniform sampler2D taps;           // envbakeSpecularMultitap's table (K = 4)
+uniform int lookup;               // 0 split sum, 1 dominant direction, 2 multi-tap
 uniform vec2 resolution;
 uniform int mode;                 // 0 row, 1 sphere, 2 floor
 uniform int samples;              // per axis, per pixel
@@ -121,7 +125,10 @@ vec3 shadeSphere(vec2 l, float r, vec3 f0, vec3 albedo)
 {
     vec3 N = orbit * vec3(l, sqrt(max(1.0 - dot(l, l), 0.0)));
     vec3 V = orbit * vec3(0.0, 0.0, 1.0);
-    return albedo * envbakeIrradiance(N) + envbakeSpecular(prefiltered, brdfLut, levels, N, V, r, f0);
+    vec3 specular = lookup == 2 ? envbakeSpecularMultitap(prefiltered, brdfLut, taps, N, V, r, f0)
+        : lookup == 1 ? envbakeSpecularDominant(prefiltered, brdfLut, levels, N, V, r, f0)
+        : envbakeSpecular(prefiltered, brdfLut, levels, N, V, r, f0);
+    return albedo * envbakeIrradiance(N) + specular;
 }
 
 vec3 rowPixel(vec2 p)
@@ -238,7 +245,8 @@ void main()
 
   // ------------------------------------------------------------------------- state
 
-  const DEFAULTS = { mode: "row", width: null, exposure: 0, roughness: 0.5, metalness: 0,
+  const LOOKUPS = ["split-sum", "dominant", "multitap"];
+  const DEFAULTS = { mode: "row", lookup: "split-sum", width: null, exposure: 0, roughness: 0.5, metalness: 0,
                      base: "#ffffff", background: 0, yaw: 0, pitch: 0,
                      lightX: 0, lightY: 1.0, lightZ: -3.2, lightW: 2.4, lightH: 0.8 };
   const state = Object.assign({}, DEFAULTS);
@@ -321,6 +329,12 @@ void main()
     gl.uniform3fv(uniforms.surfaceF0, base.map((c) => 0.04 + (c - 0.04) * metal));
     gl.uniform3fv(uniforms.surfaceAlbedo,
                   base.map((c) => c * (1 - metal) * (mode === 2 ? FLOOR_ALBEDO : 1)));
+    gl.uniform1i(uniforms.lookup, LOOKUPS.indexOf(state.lookup));
+    if (taps) {
+      gl.activeTexture(gl.TEXTURE4);
+      gl.bindTexture(gl.TEXTURE_2D, taps);
+      gl.uniform1i(uniforms.taps, 4);
+    }
     gl.activeTexture(gl.TEXTURE0);
     gl.bindTexture(gl.TEXTURE_CUBE_MAP, cube);
     gl.uniform1i(uniforms.prefiltered, 0);
@@ -366,6 +380,9 @@ void main()
   const sliders = ["exposure", "roughness", "metalness", "base", "background",
                    "lightX", "lightZ", "lightY", "lightW", "lightH"];
   const backgroundSlider = document.getElementById("background");
+  const lookupSelect = document.getElementById("lookup");
+  if (!taps) lookupSelect.querySelector("option[value=multitap]").disabled = true;
+  lookupSelect.addEventListener("change", () => set({ lookup: lookupSelect.value }));
   backgroundSlider.max = String(levels - 1);
   backgroundSlider.step = "0.1";
   const format = { exposure: (v) => (v >= 0 ? "+" : "") + v.toFixed(1) + " EV",
@@ -383,6 +400,8 @@ void main()
       if (b.dataset.mode === "floor") b.disabled = !ltc;
     });
     document.getElementById("lightControls").style.display = state.mode === "floor" ? "" : "none";
+    lookupSelect.value = state.lookup;
+    lookupSelect.parentElement.style.display = state.mode === "floor" ? "none" : "";
     document.getElementById("materialControls").style.display = state.mode === "row" ? "none" : "";
     backgroundSlider.parentElement.style.display = state.mode === "floor" ? "none" : "";
     document.getElementById("hint").textContent = {
@@ -398,6 +417,7 @@ void main()
     for (const [key, value] of Object.entries(values)) {
       if (!(key in DEFAULTS)) throw new Error("envbake view: no setting " + key);
       if (key === "mode" && value === "floor" && !ltc) continue;
+      if (key === "lookup" && (!LOOKUPS.includes(value) || (value === "multitap" && !taps))) continue;
       state[key] = value;
     }
     state.exposure = Math.min(6, Math.max(-6, state.exposure));
@@ -475,6 +495,7 @@ void main()
     ["+ -", "exposure by 0.5 EV", null],
     ["[ ]", "roughness by 0.05", null],
     ["m", "metalness 0 / 1", null],
+    ["l", "specular lookup: split sum / dominant / multi-tap", null],
     ["b B", "background level up / down", null],
     ["w a s d", "move the light (area light)", null],
     ["r", "reset", null],
@@ -493,11 +514,12 @@ void main()
       "[": { roughness: +(state.roughness - 0.05).toFixed(2) },
       "]": { roughness: +(state.roughness + 0.05).toFixed(2) },
       "m": { metalness: state.metalness < 0.5 ? 1 : 0 },
+      "l": { lookup: LOOKUPS[(LOOKUPS.indexOf(state.lookup) + 1) % (taps ? 3 : 2)] },
       "b": { background: Math.min(levels - 1, Math.floor(state.background) + 1) },
       "B": { background: Math.max(0, Math.ceil(state.background) - 1) },
       "w": { lightZ: Math.max(-4, state.lightZ - 0.1) }, "s": { lightZ: Math.min(1.5, state.lightZ + 0.1) },
       "a": { lightX: Math.max(-3, state.lightX - 0.1) }, "d": { lightX: Math.min(3, state.lightX + 0.1) },
-      "r": Object.assign({}, DEFAULTS, { mode: state.mode }),
+      "r": Object.assign({}, DEFAULTS, { mode: state.mode, lookup: state.lookup }),
     };
     const change = actions[e.key];
     if (!change) return;

@@ -9,6 +9,8 @@ the data, base64-encoded:
     |  chain   every level, face-major within a level, face rows top first,    |
     |          RGB half floats (IEEE binary16, little-endian), |x| <= 65504     |
     |  lut     the BRDF LUT's (scale, bias), RG half floats, row 0 first       |
+    |  taps    the 4-tap table of envbakeSpecularMultitap, RGBA half floats     |
+    |          (a 6-level GGX chain only)                                      |
     |  ltc     the two LTC tables, RGBA half floats, row 0 first (optional)    |
     +--------------------------------------------------------------------------+
 
@@ -26,6 +28,7 @@ import numpy as np
 
 from ..errors import UsageError
 from ..io.atomic import write_bytes
+from ..lighting.multitap import LEVELS, load_table, taps_texture
 from ..lighting.shaders import irradiance_function, ltc_functions, specular_function
 from ..sphere.resample import downsample_cube
 from .preview import DIELECTRIC_F0, FOV_DEGREES, GOLD_F0, TONEMAP
@@ -97,9 +100,11 @@ def view_html(bake, ltc=None, size=None):
         "columns": [float(r) for r in np.linspace(0.0, 1.0, 6)],
         "f0": [list(DIELECTRIC_F0), list(GOLD_F0)],
         "fovDegrees": FOV_DEGREES,
-        "phong": bake.exponents is not None,
         "shaders": shaders,
     }
+    if bake.exponents is None and len(levels) == LEVELS:
+        taps = taps_texture(load_table(4)[0])
+        payload["taps"] = {"size": [int(taps.shape[1]), int(taps.shape[0])], "data": _half_base64(taps)}
     if ltc is not None:
         t1, t2 = (np.ascontiguousarray(t[..., :4], np.float32) for t in ltc)
         payload["ltc"] = {"size": [int(t1.shape[1]), int(t1.shape[0])],
