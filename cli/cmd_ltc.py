@@ -10,9 +10,10 @@ from .options import emit_text, output_path, say_written
                    "--format glsl/hlsl, the shader file (default: standard output).")
 @click.option("--size", type=click.IntRange(2, 1024), default=64, show_default=True,
               help="Width and height of the tables (64: what existing shaders expect).")
-@click.option("--format", "format_", type=click.Choice(["rgba32f", "rgba16f", "glsl", "hlsl"]),
+@click.option("--format", "format_", type=click.Choice(["rgba32f", "rgba16f", "glsl", "hlsl", "js"]),
               default="rgba32f", show_default=True,
-              help="Pixel format of the tables, or a shader language for the functions.")
+              help="Pixel format of the tables, a shader language for the functions, or js: an "
+                   "ES module with the tables for three.js (RectAreaLightTexturesLib's layout).")
 def command(output, size, format_):
     """Fit the linearly transformed cosines of GGX (Heitz et al. 2016) and write their two
     tables, drop-in for Heitz's ltc_1/ltc_2 and three.js's LTC_MAT_1/2; without -o,
@@ -22,12 +23,20 @@ def command(output, size, format_):
       $ envbake ltc
       $ envbake ltc -o out/ltc.exr --size 64
       $ envbake ltc --format glsl > ltc.glsl
+      $ envbake ltc --format js -o ltc.js
     """
     if format_ in ("glsl", "hlsl"):
         from envbake.lighting.shaders import ltc_functions
         emit_text(output, ltc_functions(format_, size))
         return
     import envbake
+    if format_ == "js":
+        import os
+        from envbake._version import __version__
+        from envbake.io.js_module import encode_ltc_module
+        name = os.path.basename(output) if output else "ltc.js"
+        emit_text(output, encode_ltc_module(envbake.ltc_tables(size), __version__, name))
+        return
     from envbake.pipeline.outputs import write_ltc
     target = output_path(output, [], fixed="ltc.dds")
     paths = write_ltc(target, envbake.ltc_tables(size), format_)

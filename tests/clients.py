@@ -4,7 +4,7 @@ photographed HDRIs; each found or, outside CI, skipped with the reason.
 In CI (`.ci/run` sets ENVBAKE_CI=1) a missing client fails the test instead: a real-client
 test that skips proves nothing. `.ci/run` installs them: Debian's libnvtt-bin (nvddsinfo),
 openexr (exrenvmap, exrheader), glslang-tools (glslangValidator), Mesa's EGL/OpenGL and
-chromium; npm's ktx-parse, puppeteer-core and @pmndrs/assets into .ci/npm (or wherever
+chromium; npm's ktx-parse, puppeteer-core, three and @pmndrs/assets into .ci/npm (or wherever
 ENVBAKE_NPM points).
 """
 import base64
