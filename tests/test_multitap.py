@@ -161,3 +161,17 @@ def test_glsl_in_the_driver_matches_shade_environment(small_bake):
         sel = method == m
         want = envbake.shade_environment(chain, lut, n[sel], v[sel], r[sel], method=name, taps=4)
         np.testing.assert_allclose(got[sel], want, rtol=0.01, atol=0.01 * np.abs(want).max())
+
+
+def test_preview_compares_the_methods(tmp_path, small_bake):
+    out = tmp_path / "m.png"
+    r = invoke("preview", f"{DATA}/sky_sun.hdr", "--compare-methods", "-o", out, "--width", 256)
+    assert r.exit_code == 0, r.output
+    from envbake.io.images import read_image
+    assert read_image(out).pixels.shape[1] == 256
+    five = tmp_path / "five"
+    assert invoke("bake", f"{DATA}/direction.exr", "-o", five, "--size", 32, "--levels", 5,
+                  "-q").exit_code == 0
+    for args in (["--compare-methods"], ["--specular-method", "multitap"]):
+        r = invoke("preview", five, "-o", tmp_path / "x.png", *args)
+        assert r.exit_code == 2 and "6-level" in r.stderr and not (tmp_path / "x.png").exists()

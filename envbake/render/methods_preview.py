@@ -19,12 +19,13 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import NJIT_PARALLEL
+from ..errors import UsageError
 from ..lighting.brdf import d_ggx, v_smith_ggx_correlated
 from ..lighting.colour import luminance_weights
+from ..lighting.multitap import LEVELS, load_table
 from ..lighting.specular_lookup import shade
 from ..sphere.geometry import latlong_directions, latlong_solid_angles
 from .preview import caption, tonemap
-from ..lighting.multitap import load_table
 
 ERROR_RANGE = 0.25
 BRUTE_FORCE_WIDTH = 256          # the source is area-reduced to this width for the sum
@@ -67,6 +68,10 @@ def brute_force(env, normals, view, roughness):
 def compare_methods_image(env, data, width=1024, roughness=ROUGHNESS, taps=4, exposure=0.0):
     """The picture, tone-mapped and sRGB-encoded: the four spheres, the three error maps, a
     caption."""
+    if len(data.specular) != LEVELS or data.exponents is not None:
+        raise UsageError(f"--compare-methods: envbake's multi-tap tables are fitted for "
+                         f"{LEVELS}-level GGX chains; this bake has {len(data.specular)} "
+                         f"{'Phong' if data.exponents is not None else 'GGX'} levels")
     cell = width // 4
     radius = 0.45 * cell
     ys, xs = np.mgrid[0:cell, 0:cell]
