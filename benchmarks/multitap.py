@@ -112,10 +112,10 @@ def run(paths, out):
         f"({', '.join(f'{k4[0, j] / dom[0, j]:.2f}x' for j in range(len(ROUGHNESS_BANDS)))}); "
         f"K = 2 below dominant: {sum(below)}/{len(below)}; elsewhere every K at most dominant: "
         f"{sum(elsewhere)}/{len(elsewhere)} cells.")
-    counts = {m: sum(int(np.all(e[m][0] <= 0.5 * e[('dominant', None)][0])) for e in per_hdri.values())
-              for m in METHODS if m[1] == 4}
+    halved = sum(bool(np.all(e[("multitap", 4)][0] <= 0.5 * e[("dominant", None)][0]))
+                 for e in per_hdri.values())
     out(f"Per HDRI: K = 4 at most half of dominant in every roughness band at n.v < 0.25 on "
-        f"{counts[('multitap', 4)]}/{len(paths)} HDRIs.")
+        f"{halved}/{len(paths)} HDRIs.")
     out()
     out("| HDRI | " + " | ".join(f"n.v < 0.25, r {rlo:g}-{rhi:g}: dominant / K=2 / K=4"
                                  for rlo, rhi, _ in ROUGHNESS_BANDS) + " |")

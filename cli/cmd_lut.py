@@ -1,6 +1,4 @@
 """envbake lut: the split-sum BRDF lookup table."""
-import os
-
 import click
 
 from .options import dds_header_option, emit_text, output_option, output_path, say_written
@@ -40,13 +38,11 @@ def command(output, size, samples, multiscatter, cloth, format_, multitap, dds_h
         emit_text(output, specular_function(format_))
         return
     import envbake
-    from envbake.pipeline.outputs import multitap_path, write_lut, write_multitap
+    from envbake.pipeline.outputs import multitap_path, table_extension, write_lut, write_multitap
     target = output_path(output, [], fixed="brdf_lut.dds")
     taps = multitap_path(target, int(multitap)) if multitap else None
-    if taps and not taps.lower().endswith((".dds", ".ktx2", ".exr")):
-        from envbake.errors import UsageError
-        raise UsageError(f"--multitap: the table is written as .dds, .ktx2 or .exr beside the "
-                         f"LUT, not {os.path.splitext(taps)[1] or 'no extension'}; give -o X.dds")
+    if taps:                                # before the LUT is written: nothing half-done
+        table_extension(taps, "--multitap: the table beside the LUT is")
     lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
     write_lut(target, lut, format_, dds_header, multiscatter=multiscatter)
     say_written(output, target)

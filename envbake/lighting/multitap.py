@@ -43,7 +43,9 @@ import numpy as np
 from numba import njit
 
 from ..config import NJIT
-from .brdf import d_ggx, v_smith_ggx_correlated
+from ..errors import UsageError
+from ..sphere.sampling import hammersley
+from .brdf import d_ggx
 
 ALPHA_FLOOR = 0.004            # the narrowest lobe the quadrature resolves (g is taken at it below)
 TAP_COUNTS = (2, 3, 4)
@@ -59,6 +61,12 @@ TABLE_FILE = "multitap_k{K}.json"
 
 # --------------------------------------------------------------------------- kernels
 
+def _ggx_d(c, alpha):
+    """GGX D at cos(theta_h) = c, on arrays (brdf.d_ggx is the scalar kernel)."""
+    a2 = alpha * alpha
+    return a2 / (math.pi * (c * c * (a2 - 1.0) + 1.0) ** 2)
+
+
 def lobe_normaliser(alpha):
     """Integral over the sphere of D_alpha(|r + l|) (r.l)+ dl, by a 1-D quadrature over the
     angle between r and h (l = 2 (h.r) h - r, dl = 4 (h.r) dh)."""
@@ -66,8 +74,7 @@ def lobe_normaliser(alpha):
     theta = 0.25 * math.pi * x * x                       # dense near h = r
     dtheta = 0.5 * math.pi * x / 200000
     c = np.cos(theta)
-    a2 = alpha * alpha
-    d = a2 / (math.pi * (c * c * (a2 - 1.0) + 1.0) ** 2)
+    d = _ggx_d(c, alpha)
     return float(np.sum(d * (2 * c * c - 1) * 4 * c * 2 * math.pi * np.sin(theta) * dtheta))
 
 
@@ -129,16 +136,14 @@ def dominant_mix(alpha):
 
 # --------------------------------------------------------------------------- the quadrature
 
+@njit(**NJIT)
 def _hammersley(count, offset):
-    i = np.arange(count, dtype=np.uint64)
-    bits = i.copy()
-    bits = ((bits << np.uint64(16)) | (bits >> np.uint64(16))) & np.uint64(0xFFFFFFFF)
-    bits = ((bits & np.uint64(0x55555555)) << np.uint64(1)) | ((bits & np.uint64(0xAAAAAAAA)) >> np.uint64(1))
-    bits = ((bits & np.uint64(0x33333333)) << np.uint64(2)) | ((bits & np.uint64(0xCCCCCCCC)) >> np.uint64(2))
-    bits = ((bits & np.uint64(0x0F0F0F0F)) << np.uint64(4)) | ((bits & np.uint64(0xF0F0F0F0)) >> np.uint64(4))
-    bits = ((bits & np.uint64(0x00FF00FF)) << np.uint64(8)) | ((bits & np.uint64(0xFF00FF00)) >> np.uint64(8))
-    u1 = (i.astype(np.float64) + 0.5) / count
-    u2 = (bits.astype(np.float64) / 2.0 ** 32 + offset) % 1.0
+    """count Hammersley points (sphere/sampling.py), the second coordinate shifted by offset."""
+    u1 = np.empty(count)
+    u2 = np.empty(count)
+    for i in range(count):
+        u1[i], u2[i] = hammersley(i, count)
+        u2[i] = (u2[i] + offset) % 1.0
     return u1, u2
 
 
@@ -151,8 +156,8 @@ def _frame(axis):
 
 
 def _ggx_reflections(axis, view, alpha, count, offset):
-    """Directions l = reflect(-view, h), h ~ D(h)(axis.h) about `axis`, and their density
-    D (axis.h) / (4 |view.h|) over l."""
+    """Directions l = reflect(-view, h), h ~ D(h)(axis.h) about `axis` (their density over
+    l is _ggx_density)."""
     u1, u2 = _hammersley(count, offset)
     a2 = alpha * alpha
     cos_t = np.sqrt((1 - u1) / (1 + (a2 - 1) * u1))
@@ -160,19 +165,14 @@ def _ggx_reflections(axis, view, alpha, count, offset):
     phi = 2 * math.pi * u2
     t, b = _frame(axis)
     h = (np.cos(phi) * sin_t)[:, None] * t + (np.sin(phi) * sin_t)[:, None] * b + cos_t[:, None] * axis
-    vh = h @ view
-    l = 2 * vh[:, None] * h - view
-    d = a2 / (math.pi * (cos_t * cos_t * (a2 - 1) + 1) ** 2)
-    return l, d * cos_t / (4 * np.maximum(np.abs(vh), 1e-12))
+    return 2 * (h @ view)[:, None] * h - view
 
 
 def _ggx_density(axis, view, alpha, l):
     h = l + view
     h /= np.maximum(np.linalg.norm(h, axis=1), 1e-30)[:, None]
     c = np.clip(h @ axis, 0, 1)
-    a2 = alpha * alpha
-    d = a2 / (math.pi * (c * c * (a2 - 1) + 1) ** 2)
-    return d * c / (4 * np.maximum(np.abs(h @ view), 1e-12))
+    return _ggx_d(c, alpha) * c / (4 * np.maximum(np.abs(h @ view), 1e-12))
 
 
 def quadrature(NoV, alpha):
@@ -185,8 +185,8 @@ def quadrature(NoV, alpha):
     r = np.array([-sin_v, 0.0, NoV])
     wide = min(1.0, 1.5 * max(alpha, 0.05))
     ma, mb, mc = (2 * m for m in POINTS) if alpha < L1_FROM ** 2 else POINTS
-    la, _ = _ggx_reflections(n, v, max(alpha, ALPHA_FLOOR), ma, 0.0)
-    lb, _ = _ggx_reflections(r, r, wide, mb, 0.37)
+    la = _ggx_reflections(n, v, max(alpha, ALPHA_FLOOR), ma, 0.0)
+    lb = _ggx_reflections(r, r, wide, mb, 0.37)
     u1, u2 = _hammersley(mc, 0.71)
     z = 1 - 2 * u1
     s = np.sqrt(np.maximum(1 - z * z, 0))
@@ -208,8 +208,7 @@ def _true_lobe(points, NoV, sin_v, alpha):
     h /= np.maximum(np.linalg.norm(h, axis=1), 1e-30)[:, None]
     a = max(alpha, ALPHA_FLOOR)
     a2 = a * a
-    c = h[:, 2]
-    d = a2 / (math.pi * (c * c * (a2 - 1) + 1) ** 2)
+    d = _ggx_d(h[:, 2], a)
     nl = np.maximum(NoL, 0)
     vis = 0.5 / (nl * np.sqrt(NoV * NoV * (1 - a2) + a2) + NoV * np.sqrt(nl * nl * (1 - a2) + a2))
     return np.where(NoL > 0, d * vis * nl, 0.0)
@@ -547,6 +546,19 @@ def table_record(table, levels=LEVELS):
                "sum of w = 1",
         "table": np.round(table, 6).tolist(),
     }
+
+
+def table_for(levels, taps=4, lobe="ggx", what="the multi-tap lookup"):
+    """The stored K-tap table for a chain of `levels` `lobe` levels; UsageError (naming
+    `what`) for a chain or K it was not fitted for."""
+    if taps not in TAP_COUNTS:
+        raise UsageError(f"{what}: envbake's tables have {', '.join(map(str, TAP_COUNTS))} taps, "
+                         f"not {taps}")
+    if levels != LEVELS or lobe != "ggx":
+        raise UsageError(f"{what}: envbake's multi-tap tables are fitted for {LEVELS}-level GGX "
+                         f"chains, not {levels} {lobe} levels; bake with --levels {LEVELS} (the "
+                         "default)")
+    return load_table(taps)[0]
 
 
 def load_table(K):

@@ -20,8 +20,10 @@ from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL
 from ..sphere.resample import bilinear_clamped, pad_pyramid, sample_cube_trilinear
+from .multitap import tap_direction
 
 METHODS = ("split-sum", "dominant", "multitap")
+NO_TABLE = np.zeros((2, 2, 1, 3))          # the table argument of the single-lookup methods
 
 
 @njit(**NJIT)
@@ -61,10 +63,8 @@ def prefiltered(pyr, offsets, sizes, table, method, nx, ny, nz, vx, vy, vz, roug
     c1 = 0.0
     c2 = 0.0
     for k in range(count):
-        s = taps[k, 0]
-        dx, dy, dz = nx + s * (rx - nx), ny + s * (ry - ny), nz + s * (rz - nz)
-        inv = 1.0 / math.sqrt(max(dx * dx + dy * dy + dz * dz, 1e-30))
-        p0, p1, p2 = sample_cube_trilinear(pyr, offsets, sizes, taps[k, 1], dx * inv, dy * inv, dz * inv)
+        dx, dy, dz = tap_direction(taps[k, 0], nx, ny, nz, rx, ry, rz)
+        p0, p1, p2 = sample_cube_trilinear(pyr, offsets, sizes, taps[k, 1], dx, dy, dz)
         c0 += taps[k, 2] * p0
         c1 += taps[k, 2] * p1
         c2 += taps[k, 2] * p2
@@ -110,7 +110,7 @@ def shade(chain, lut, normals, views, roughness, method="split-sum", table=None)
     v = np.ascontiguousarray(np.broadcast_to(np.asarray(views, np.float64), normals.shape).reshape(-1, 3))
     r = np.ascontiguousarray(np.broadcast_to(np.asarray(roughness, np.float64), shape).ravel())
     pyr, offsets, sizes = pad_pyramid([np.ascontiguousarray(lv[..., :3], np.float32) for lv in chain])
-    tab = (np.zeros((2, 2, 1, 3)) if table is None else np.ascontiguousarray(table, np.float64))
+    tab = NO_TABLE if table is None else np.ascontiguousarray(table, np.float64)
     out = _shade(pyr, offsets, sizes, np.ascontiguousarray(lut[..., :2], np.float32), n, v, r,
                  METHODS.index(method), tab)
     return out.reshape(shape + (3,))

@@ -160,13 +160,8 @@ def _multitap_name(taps, levels, lobe, ext):
     """multitap<K><ext>, after checking that envbake has a table for this chain."""
     if not taps:
         return None
-    from ..lighting.multitap import LEVELS, TAP_COUNTS
-    if taps not in TAP_COUNTS:
-        raise UsageError(f"--multitap {taps}: envbake's tables have "
-                         f"{', '.join(map(str, TAP_COUNTS))} taps")
-    if levels != LEVELS or lobe != "ggx":
-        raise UsageError(f"--multitap: the tables are fitted for a {LEVELS}-level GGX chain, not "
-                         f"{levels} {lobe} levels; bake with --levels {LEVELS} (the default)")
+    from ..lighting.multitap import table_for
+    table_for(levels, taps, lobe, f"--multitap {taps}")
     return f"multitap{taps}{ext}"
 
 

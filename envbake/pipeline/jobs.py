@@ -120,16 +120,10 @@ def shade_environment(chain, lut, normal, view, roughness, method="split-sum", t
     roughness (scalar or (...)): method "split-sum", "dominant" (Frostbite's direction) or
     "multitap" with envbake's table of `taps` = 2, 3 or 4 (default 4) taps, or a table array
     (G, G, K, 3). Trilinear, seamless chain lookups, as a GPU does (lighting/specular_lookup.py)."""
-    from ..lighting.multitap import LEVELS, load_table
+    from ..lighting.multitap import table_for
     from ..lighting.specular_lookup import shade
     table = None
     if method == "multitap":
-        if taps is None or isinstance(taps, int):
-            if len(chain) != LEVELS:
-                from ..errors import UsageError
-                raise UsageError(f"envbake's multi-tap tables are fitted for {LEVELS}-level "
-                                 f"chains, not {len(chain)}")
-            table = load_table(taps or 4)[0]
-        else:
-            table = taps
+        table = (table_for(len(chain), taps or 4, what="shade_environment")
+                 if taps is None or isinstance(taps, int) else taps)
     return shade(chain, lut, normal, view, roughness, method, table)

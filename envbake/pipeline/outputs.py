@@ -207,14 +207,21 @@ def ltc_paths(path):
     return f"{stem}_1{ext}", f"{stem}_2{ext}"
 
 
+def table_extension(path, what):
+    """The extension of a table texture's path (.dds, .ktx2 or .exr); UsageError naming
+    `what` for any other."""
+    ext = extension(path)
+    if ext not in (".dds", ".ktx2", ".exr"):
+        raise UsageError(f"{path}: {what} written as .dds, .ktx2 or .exr, not "
+                         f"{ext or 'no extension'}")
+    return ext
+
+
 def write_ltc(path, tables, format="rgba32f"):
     """Write the two LTC tables (N, N, 4) as <stem>_1 and <stem>_2 (.dds, .ktx2 or .exr, as
     Heitz's ltc_1/ltc_2 and three.js's LTC_MAT_1/2): the two textures a shader binds.
     Returns the two paths."""
-    ext = extension(path)
-    if ext not in (".dds", ".ktx2", ".exr"):
-        raise UsageError(f"{path}: LTC tables are written as .dds, .ktx2 or .exr, not "
-                         f"{ext or 'no extension'}")
+    ext = table_extension(path, "LTC tables are")
     if format not in ("rgba32f", "rgba16f"):
         raise UsageError(f"--format {format}: LTC tables are rgba32f or rgba16f")
     paths = ltc_paths(path)
@@ -238,10 +245,7 @@ def write_multitap(path, taps):
     """Write envbake's K-tap table as the shader's texture (lighting/multitap.py's
     TEXTURE_LAYOUT), rgba32f .dds/.ktx2 or float .exr; returns its manifest record."""
     from ..lighting.multitap import LEVELS, TEXTURE_LAYOUT, load_table, taps_texture
-    ext = extension(path)
-    if ext not in (".dds", ".ktx2", ".exr"):
-        raise UsageError(f"{path}: a multi-tap table is written as .dds, .ktx2 or .exr, not "
-                         f"{ext or 'no extension'}")
+    ext = table_extension(path, "a multi-tap table is")
     table, record = load_table(taps)
     attributes = {"envbake:kind": f"multi-tap table, K = {taps}", "envbake:axes": TEXTURE_LAYOUT,
                   "envbake:levels": str(LEVELS)}

@@ -19,10 +19,9 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import NJIT_PARALLEL
-from ..errors import UsageError
 from ..lighting.brdf import d_ggx, v_smith_ggx_correlated
 from ..lighting.colour import luminance_weights
-from ..lighting.multitap import LEVELS, load_table
+from ..lighting.multitap import table_for
 from ..lighting.specular_lookup import shade
 from ..sphere.geometry import latlong_directions, latlong_solid_angles
 from .preview import caption, tonemap
@@ -68,10 +67,8 @@ def brute_force(env, normals, view, roughness):
 def compare_methods_image(env, data, width=1024, roughness=ROUGHNESS, taps=4, exposure=0.0):
     """The picture, tone-mapped and sRGB-encoded: the four spheres, the three error maps, a
     caption."""
-    if len(data.specular) != LEVELS or data.exponents is not None:
-        raise UsageError(f"--compare-methods: envbake's multi-tap tables are fitted for "
-                         f"{LEVELS}-level GGX chains; this bake has {len(data.specular)} "
-                         f"{'Phong' if data.exponents is not None else 'GGX'} levels")
+    table = table_for(len(data.specular), taps, "ggx" if data.exponents is None else "phong",
+                      "--compare-methods")
     cell = width // 4
     radius = 0.45 * cell
     ys, xs = np.mgrid[0:cell, 0:cell]
@@ -81,9 +78,8 @@ def compare_methods_image(env, data, width=1024, roughness=ROUGHNESS, taps=4, ex
     normals = np.stack([lx, ly, np.sqrt(np.maximum(1 - lx * lx - ly * ly, 0))], -1)[inside]
     view = np.array([0.0, 0.0, 1.0])
     ref = brute_force(env, normals, view, roughness)
-    table = load_table(taps)[0]
     methods = [("split-sum", None), ("dominant", None), ("multitap", table)]
-    weights = np.asarray(luminance_weights(getattr(env, "colour_space", "sRGB")), np.float64)
+    weights = np.asarray(luminance_weights(env.colour_space), np.float64)
     grazing = normals[:, 2] < 0.25
     spheres, maps, words = [], [], []
     for method, tab in methods:

@@ -25,10 +25,10 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import NJIT_PARALLEL
-from ..errors import InputError, UsageError
+from ..errors import InputError
 from ..lighting.harmonics import normalisation, sh_eval
-from ..lighting.multitap import LEVELS, load_table
-from ..lighting.specular_lookup import METHODS, lut_lookup, prefiltered
+from ..lighting.multitap import table_for
+from ..lighting.specular_lookup import METHODS, NO_TABLE, lut_lookup, prefiltered
 from ..pipeline.conventions import CONVENTIONS
 from ..pipeline.inputs import read_cube_levels, read_table
 from ..sphere import frames
@@ -240,18 +240,9 @@ def render_spheres(data, width=1024, cols=6, supersample=2, method="split-sum", 
                   np.ascontiguousarray(data.irradiance_sh, np.float64), bands,
                   normalisation(bands), np.ascontiguousarray(data.lut, np.float32), supersample,
                   math.tan(math.radians(FOV_DEGREES) / 2), METHODS.index(method),
-                  _taps_table(method, taps, len(data.specular)))
+                  table_for(len(data.specular), taps, "ggx" if data.exponents is None else "phong",
+                            "--specular-method multitap") if method == "multitap" else NO_TABLE)
     return img, lay
-
-
-def _taps_table(method, taps, levels):
-    """The multi-tap table a method needs ((2, 2, 1, 3) zeros for the single-lookup ones)."""
-    if method != "multitap":
-        return np.zeros((2, 2, 1, 3))
-    if levels != LEVELS:
-        raise UsageError(f"--specular-method multitap: envbake's tables are fitted for "
-                         f"{LEVELS}-level chains, and this one has {levels}")
-    return load_table(taps)[0]
 
 
 def level_strip(data, width):

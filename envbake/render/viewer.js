@@ -490,15 +490,15 @@ void main()
   }, { passive: false });
 
   const KEYS = [
-    ["1 2 3", "spheres / sphere / area light", null],
-    ["arrows", "turn the view", null],
-    ["+ -", "exposure by 0.5 EV", null],
-    ["[ ]", "roughness by 0.05", null],
-    ["m", "metalness 0 / 1", null],
-    ["l", "specular lookup: split sum / dominant / multi-tap", null],
-    ["b B", "background level up / down", null],
-    ["w a s d", "move the light (area light)", null],
-    ["r", "reset", null],
+    ["1 2 3", "spheres / sphere / area light"],
+    ["arrows", "turn the view"],
+    ["+ -", "exposure by 0.5 EV"],
+    ["[ ]", "roughness by 0.05"],
+    ["m", "metalness 0 / 1"],
+    ["l", "specular lookup: split sum / dominant / multi-tap"],
+    ["b B", "background level up / down"],
+    ["w a s d", "move the light (area light)"],
+    ["r", "reset"],
   ];
   document.getElementById("keys").textContent =
     KEYS.map(([k, what]) => k.padEnd(8) + what).join("\n");
