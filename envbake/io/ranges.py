@@ -22,9 +22,12 @@ _MAX = {
 UNSIGNED = ("r11g11b10f", "rgb9e5", "bc6h")
 
 
-def fit_levels(levels, format, target):
+KEEP_THEM = "write rgba32f (--format or --cube-format rgba32f) to keep them"
+
+
+def fit_levels(levels, format, target, advice=KEEP_THEM):
     """`levels` (arrays (..., C)) as float32 clamped into `format`; logs one warning naming
-    `target` when values above the format's largest were clamped."""
+    `target` (and `advice`) when values above the format's largest were clamped."""
     top = _MAX.get(format)
     if top is None:                       # float32: holds whatever is finite
         return [np.asarray(lv, np.float32) for lv in levels]
@@ -44,7 +47,6 @@ def fit_levels(levels, format, target):
         out.append(lv)
     if clamped:
         largest = float(np.max(top))
-        log.warning("%s: clamped %d values above %g, the largest %s holds; write rgba32f "
-                    "(--format or --cube-format rgba32f) to keep them", target, clamped, largest,
-                    format)
+        log.warning("%s: clamped %d values above %g, the largest %s holds; %s", target, clamped,
+                    largest, format, advice)
     return out

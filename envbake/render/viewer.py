@@ -28,18 +28,16 @@ import numpy as np
 
 from ..errors import UsageError
 from ..io.atomic import write_bytes
+from ..io.ranges import fit_levels
 from ..lighting.multitap import LEVELS, load_table, taps_texture
 from ..lighting.shaders import irradiance_function, ltc_functions, specular_function
 from ..sphere.resample import downsample_cube
 from .preview import DIELECTRIC_F0, FOV_DEGREES, GOLD_F0, TONEMAP
 
-HALF_MAX = 65504.0
-
-
-def _half_base64(array):
-    """base64 of float32 values as little-endian binary16, clamped to the half range (a
-    texel above it would otherwise be written as Inf)."""
-    half = np.clip(np.asarray(array, np.float32), -HALF_MAX, HALF_MAX).astype("<f2")
+def _half_base64(array, target):
+    """base64 of float32 values as little-endian binary16, clamped into the half range (with
+    io/ranges.py's warning: a texel above it would otherwise be written as Inf)."""
+    half = fit_levels([array], "half", target, "the page holds half floats")[0].astype("<f2")
     return base64.b64encode(half.tobytes()).decode("ascii")
 
 
@@ -83,9 +81,9 @@ def _caption(bake):
     return title, lines
 
 
-def view_html(bake, ltc=None, size=None):
+def view_html(bake, ltc=None, size=None, target="the page"):
     """The page (str) of a preview.BakeData, with the LTC tables (t1, t2) when given; `size`
-    lowers the chain (see reduced_chain)."""
+    lowers the chain (see reduced_chain); `target` names the page in warnings."""
     chain = reduced_chain(bake.specular, size)
     levels = [np.ascontiguousarray(lv[..., :3], np.float32) for lv in chain]
     lut = np.ascontiguousarray(bake.lut[..., :2], np.float32)
@@ -95,8 +93,8 @@ def view_html(bake, ltc=None, size=None):
         "title": title,
         "caption": lines,
         "chain": {"sizes": [int(lv.shape[1]) for lv in levels],
-                  "data": _half_base64(np.concatenate([lv.ravel() for lv in levels]))},
-        "lut": {"size": [int(lut.shape[1]), int(lut.shape[0])], "data": _half_base64(lut)},
+                  "data": _half_base64(np.concatenate([lv.ravel() for lv in levels]), target)},
+        "lut": {"size": [int(lut.shape[1]), int(lut.shape[0])], "data": _half_base64(lut, target)},
         "columns": [float(r) for r in np.linspace(0.0, 1.0, 6)],
         "f0": [list(DIELECTRIC_F0), list(GOLD_F0)],
         "fovDegrees": FOV_DEGREES,
@@ -104,11 +102,11 @@ def view_html(bake, ltc=None, size=None):
     }
     if bake.exponents is None and len(levels) == LEVELS:
         taps = taps_texture(load_table(4)[0])
-        payload["taps"] = {"size": [int(taps.shape[1]), int(taps.shape[0])], "data": _half_base64(taps)}
+        payload["taps"] = {"size": [int(taps.shape[1]), int(taps.shape[0])], "data": _half_base64(taps, target)}
     if ltc is not None:
         t1, t2 = (np.ascontiguousarray(t[..., :4], np.float32) for t in ltc)
         payload["ltc"] = {"size": [int(t1.shape[1]), int(t1.shape[0])],
-                          "data": [_half_base64(t1), _half_base64(t2)]}
+                          "data": [_half_base64(t1, target), _half_base64(t2, target)]}
         payload["shaders"] += "\n" + ltc_functions("glsl", int(t1.shape[0]))
     page = resources.files(__package__).joinpath("viewer.html").read_text("utf-8")
     script = resources.files(__package__).joinpath("viewer.js").read_text("utf-8")
@@ -120,4 +118,4 @@ def view_html(bake, ltc=None, size=None):
 
 def write_view(target, bake, ltc=None, size=None):
     """Write the page for `bake` to `target` (a temporary file, then renamed)."""
-    write_bytes(target, view_html(bake, ltc, size).encode("utf-8"))
+    write_bytes(target, view_html(bake, ltc, size, target).encode("utf-8"))
