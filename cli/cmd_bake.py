@@ -38,13 +38,21 @@ from .progress import level_progress
               help="Size of the LTC tables.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
+@click.option("--target", "engine", type=click.Choice(["babylon", "filament", "bevy"]), default=None,
+              help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
+                   "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
+                   "NAME_specular.ktx2), in its frame, roughness mapping and pixel format.")
+@click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
+              help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
+                   "by default).")
 @dds_header_option
 @environment_options
 def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, lobe,
             phong_exponents, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, dds_header, environment):
+            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, supercompress,
+            dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -55,6 +63,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky
       $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
       $ envbake bake sky.hdr -o out/sky --format ktx2 --cube-format bc6h
+      $ envbake bake sky.hdr -o out/babylon --target babylon
     """
     import envbake
     from envbake.errors import UsageError
@@ -66,6 +75,9 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
         target = input_stem(inputs[0])
     from envbake.lighting.specular import default_levels
     n_levels = default_levels(size) if levels is None else levels
+    if engine is not None:
+        from envbake.pipeline.targets import levels_for, target_for
+        n_levels = levels_for(target_for(engine), size, levels)
     bars = {}
 
     def progress(path, level, done, total):
@@ -89,7 +101,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
                      sanitize=environment["sanitize"], input_space=environment["input_space"],
                      output_space=environment["output_space"], rotate=environment["rotate"],
                      up=environment["up"], mirror=environment["mirror"],
-                     progress=progress)
+                     target=engine, supercompress=supercompress, progress=progress)
     finally:
         for bar in bars.values():
             if bar:

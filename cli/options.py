@@ -4,6 +4,7 @@ import os
 import click
 
 from envbake.config import MAX_SIZE
+from envbake.io.files import input_stem  # noqa: F401 - the default names' stem
 
 
 def _power_of_two(ctx, param, value):
@@ -104,13 +105,6 @@ def file_attributes(environment):
 
 
 # --------------------------------------------------------------------------- default outputs
-
-def input_stem(path):
-    """'sky' for sky.hdr, dir/sky.exr and sky_{face}.exr."""
-    base = os.path.basename(os.fspath(path).rstrip("/\\"))
-    stem = os.path.splitext(base)[0] if "." in base else base
-    return stem.replace("{face}", "").strip("_-. ") or "environment"
-
 
 def output_path(output, inputs, suffix=None, ext=".dds", fixed=None):
     """`output` when given, else the default in the current directory: `fixed`, or

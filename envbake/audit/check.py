@@ -39,7 +39,8 @@ from ..pipeline.inputs import (GPU_CONTAINERS, extension, load_environment, read
                      read_table)
 
 KINDS = ("specular", "irradiance", "sh", "lut")
-MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut"}
+MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut",
+                  "babylon_env": "specular"}
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 # Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
@@ -89,6 +90,7 @@ class BakeFile:
     multiscatter: bool = False
     sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH
     exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
+    roughness: Optional[list] = None   # each level's perceptual roughness, as the manifest says
 
 
 # --------------------------------------------------------------------------- what the bake holds
@@ -115,7 +117,8 @@ def _manifest_files(folder, source):
         files.append(BakeFile(os.path.join(folder, out["file"]), out["file"], kind, cube,
                               bool(out.get("multiscatter", False)),
                               _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None,
-                              _phong_of(out, path) if kind == "specular" else None))
+                              _phong_of(out, path) if kind == "specular" else None,
+                              _roughness_of(out) if kind == "specular" else None))
     if not files:
         raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
     return files
@@ -143,6 +146,25 @@ def _phong_of(record, path):
         return [float(level["exponent"]) for level in record["levels"]]
     except (KeyError, TypeError, ValueError):
         raise InputError(f"{path}: a Phong specular record without an exponent per level") from None
+
+
+def _roughness_of(record):
+    """The roughness per level a specular record lists (an engine target's mapping), or None
+    (then level i of L holds i/(L-1))."""
+    levels = record.get("roughness_per_level")
+    if isinstance(levels, list) and all(isinstance(r, (int, float)) for r in levels):
+        return [float(r) for r in levels]
+    return None
+
+
+def target_frame(bake):
+    """The engine frame F (engine direction = F @ envbake direction) of a target bake's
+    manifest, or None for envbake's own frame (or a single file)."""
+    try:
+        with open(os.path.join(bake, "manifest.json"), "rb") as f:
+            return np.asarray(json.loads(f.read().decode("utf-8"))["target"]["frame"], float)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def _cube_of_source(sources, source):
@@ -263,7 +285,11 @@ def specular_figures(f, levels, lattice, ref, samples):
             label = f"n = {f.exponents[level]:g}"
             kind = "specular phong"
         else:
-            r = level_roughness("envbake", level, len(levels))
+            if f.roughness is not None and len(f.roughness) != len(levels):
+                raise InputError(f"{f.path}: {len(levels)} levels, but the manifest gives "
+                                 f"{len(f.roughness)} roughness values")
+            r = (f.roughness[level] if f.roughness is not None
+                 else level_roughness("envbake", level, len(levels)))
             expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64)
                         if level == 0 else ref.specular(dirs, r * r))
             label = f"{r:.3g}"
@@ -313,6 +339,15 @@ def lut_figures(f, table, single):
 
 # --------------------------------------------------------------------------- the check
 
+def _load_in_frame(source, bake, load_options):
+    """The source, turned into a target bake's engine frame when the manifest names one."""
+    env = load_environment(source, **load_options)
+    frame = target_frame(bake) if os.path.isdir(bake) else None
+    if frame is not None:
+        env.frame = frame @ env.frame
+    return env
+
+
 def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TOLERANCE,
           detect=False, **load_options):
     """Check a bake folder or file against the definitions evaluated on `source` (any input
@@ -334,7 +369,7 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
             rows = lut_figures(f, table, single)
             conventions = lambda: detection.lut_conventions(f.name, table, single)
         else:
-            ref = ref or Reference(load_environment(source, **load_options))
+            ref = ref or Reference(_load_in_frame(source, bake, load_options))
             if f.kind == "sh":
                 rows, conventions = sh_figures(f, ref)
             else:

@@ -7,7 +7,7 @@ File layout, all little-endian:
     identifier       AB 4B 54 58 20 32 30 BB 0D 0A 1A 0A  ("«KTX 20»\\r\\n\\x1A\\n")
     header           vkFormat, typeSize, pixelWidth, pixelHeight, pixelDepth (0),
                      layerCount (0 unless an array), faceCount (6 or 1), levelCount,
-                     supercompressionScheme (0)                                 9 x uint32
+                     supercompressionScheme (0, or 2: Zstandard)                9 x uint32
     index            dfdByteOffset, dfdByteLength, kvdByteOffset, kvdByteLength (uint32),
                      sgdByteOffset, sgdByteLength (uint64, 0: no global data)
     level index      per level, level 0 first: byteOffset, byteLength,
@@ -16,6 +16,10 @@ File layout, all little-endian:
     key/value data   per pair, sorted by key: uint32 length, key\\0value\\0, padding to 4
     level data       the smallest level first, each aligned to lcm(texel block bytes, 4):
                      for each layer, for each face (+X -X +Y -Y +Z -Z), its rows top first
+
+Zstandard supercompression (scheme 2, KTX 2.0 section 3.12.3) compresses each level's bytes
+as one Zstandard frame; then levels are byte aligned, byteLength is the frame's length and
+the DFD's bytesPlane0 is 0 (sections 3.10.1, 4.1). The frames come from PyPI `zstandard`.
 
 Basic descriptor block: vendorId 0 | descriptorType 0, versionNumber 2 | blockSize,
 colorModel (RGBSDA 1, BC6H 133) | primaries | transfer (linear 1) | flags (0),
@@ -72,21 +76,23 @@ def _samples(fmt):
             for c in range(fmt.channels)]
 
 
-def data_format_descriptor(fmt, primaries=1):
-    """dfdTotalSize and the basic descriptor block of `fmt`."""
+def data_format_descriptor(fmt, primaries=1, supercompressed=False):
+    """dfdTotalSize and the basic descriptor block of `fmt` (bytesPlane0 = 0 when the levels
+    are supercompressed)."""
     samples = _samples(fmt)
     block_size = 24 + 16 * len(samples)
     model = MODEL_BC6H if fmt.block > 1 else MODEL_RGBSDA
     dims = (fmt.block - 1, fmt.block - 1, 0, 0)
     block = struct.pack("<HHHH4B4B8B", 0, 0, 2, block_size, model, primaries, TRANSFER_LINEAR, 0,
-                        *dims, fmt.bytes, 0, 0, 0, 0, 0, 0, 0) + b"".join(samples)
+                        *dims, 0 if supercompressed else fmt.bytes, 0, 0, 0, 0, 0, 0, 0)
+    block += b"".join(samples)
     return struct.pack("<I", 4 + block_size) + block
 
 
 def _layout(dfd):
-    """What of a descriptor fixes the texel layout: colour model, texel block, bytesPlane0 and
-    each sample's bit offset, bit length and channel type (not primaries, transfer, flags or
-    the sample bounds)."""
+    """What of a descriptor fixes the texel layout: colour model, texel block and each sample's
+    bit offset, bit length and channel type (not primaries, transfer, flags, the sample bounds
+    or bytesPlane0, which supercompression sets to 0)."""
     if len(dfd) < 28:
         return None
     total, block_size = struct.unpack_from("<I", dfd)[0], struct.unpack_from("<H", dfd, 10)[0]
@@ -94,7 +100,7 @@ def _layout(dfd):
     if total != len(dfd) or block_size != 24 + 16 * count or len(dfd) < 4 + block_size:
         return None
     samples = tuple(struct.unpack_from("<I", dfd, 28 + 16 * k)[0] for k in range(count))
-    return dfd[12], dfd[16:20], dfd[20], samples
+    return dfd[12], dfd[16:20], samples
 
 
 def _key_values(pairs):
@@ -106,11 +112,18 @@ def _key_values(pairs):
     return out
 
 
+SUPERCOMPRESSION = {None: 0, "zstd": 2}
+ZSTD_LEVEL = 19
+
+
 def encode_ktx2(levels, format="rgba16f", cube=False, array=False, key_values=None,
-                target="KTX2 file", bc6h_quality="basic", primaries=1):
+                target="KTX2 file", bc6h_quality="basic", primaries=1, supercompress=None):
     """Bytes of a KTX2 file. levels[m]: (elements, h, w, C) float with elements = 6 * layers
     for cube maps (cube-major) or layers for 2D; array: write layerCount = layers (else 0,
-    which needs one layer). key_values: str -> str, besides KTXorientation and KTXwriter."""
+    which needs one layer). key_values: str -> str, besides KTXorientation and KTXwriter.
+    supercompress: None or "zstd" (each level one Zstandard frame)."""
+    if supercompress not in SUPERCOMPRESSION:
+        raise UsageError(f"--supercompress {supercompress}: use zstd")
     if format not in FORMATS or not FORMATS[format].vk:
         raise UsageError(f"unknown KTX2 format {format!r}")
     fmt = FORMATS[format]
@@ -122,15 +135,20 @@ def encode_ktx2(levels, format="rgba16f", cube=False, array=False, key_values=No
     layers = elements // faces
     levels = fit_levels(levels, format, target)
     data = [b"".join(encode_surface(lv[e], fmt, bc6h_quality) for e in range(elements)) for lv in levels]
+    raw_lengths = [len(d) for d in data]
+    if supercompress == "zstd":
+        import zstandard
+        compressor = zstandard.ZstdCompressor(level=ZSTD_LEVEL, write_content_size=True)
+        data = [compressor.compress(d) for d in data]
     pairs = {"KTXorientation": "rd", **(key_values or {})}
     from .._version import __version__
     pairs["KTXwriter"] = f"envbake {__version__}"
-    dfd = data_format_descriptor(fmt, primaries)
+    dfd = data_format_descriptor(fmt, primaries, supercompressed=bool(supercompress))
     kvd = _key_values(pairs)
     dfd_offset = len(IDENTIFIER) + HEADER.size + LEVEL.size * len(levels)
     kvd_offset = dfd_offset + len(dfd)
     pos = kvd_offset + len(kvd)
-    align = math.lcm(fmt.bytes, 4)                                    # texel block bytes and 4
+    align = 1 if supercompress else math.lcm(fmt.bytes, 4)          # texel block bytes and 4
     offsets = [0] * len(levels)
     body = b""
     for m in reversed(range(len(levels))):                            # the smallest level first
@@ -139,8 +157,9 @@ def encode_ktx2(levels, format="rgba16f", cube=False, array=False, key_values=No
         offsets[m] = pos + len(body)
         body += data[m]
     header = HEADER.pack(fmt.vk, fmt.type_size, width, height, 0, layers if array else 0, faces,
-                         len(levels), 0, dfd_offset, len(dfd), kvd_offset, len(kvd), 0, 0)
-    index = b"".join(LEVEL.pack(offsets[m], len(data[m]), len(data[m])) for m in range(len(levels)))
+                         len(levels), SUPERCOMPRESSION[supercompress], dfd_offset, len(dfd),
+                         kvd_offset, len(kvd), 0, 0)
+    index = b"".join(LEVEL.pack(offsets[m], len(data[m]), raw_lengths[m]) for m in range(len(levels)))
     return IDENTIFIER + header + index + dfd + kvd + body
 
 
@@ -156,6 +175,7 @@ class KTX2Image:
     key_values: dict
     dfd: bytes
     levels: list = field(default_factory=list)
+    supercompression: str = None             # None or "zstd"
 
 
 def _text(value):
@@ -171,10 +191,10 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
         raise InputError(f"{source}: not a KTX2 file (no KTX 2.0 identifier)")
     (vk, _type_size, width, height, depth, layers, faces, level_count, scheme, dfd_offset,
      dfd_length, kvd_offset, kvd_length, _sgd_offset, _sgd_length) = HEADER.unpack_from(data, 12)
-    if scheme:
-        name = {1: "BasisLZ", 2: "Zstandard", 3: "ZLIB"}.get(scheme, f"scheme {scheme}")
+    if scheme not in (0, 2):
+        name = {1: "BasisLZ", 3: "ZLIB"}.get(scheme, f"scheme {scheme}")
         raise InputError(f"{source}: KTX2 supercompression ({name}) is not supported; write it "
-                         "uncompressed (ktx create without --zstd/--zlib/--encode)")
+                         "uncompressed or with Zstandard (ktx create --zstd)")
     fmt = BY_VK.get(vk)
     if fmt is None:
         raise InputError(f"{source}: KTX2 vkFormat {vk} is not one envbake reads; it reads "
@@ -206,25 +226,38 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
     elements = max(1, layers) * faces
     shapes = [(max(1, max(1, height) >> m), max(1, width >> m)) for m in range(levels_n)]
     image = KTX2Image(format=fmt.name, cube=faces == 6, layers=layers, width=width,
-                      height=max(1, height), level_sizes=shapes, key_values=key_values, dfd=dfd)
-    surfaces = []
-    for m, (h, w) in enumerate(shapes):
-        offset, length, _ = LEVEL.unpack_from(data, 12 + HEADER.size + LEVEL.size * m)
-        want = elements * fmt.surface_bytes(w, h)
-        if length != want or offset + length > len(data):
-            raise InputError(f"{source}: KTX2 level {m} is truncated or of the wrong size "
-                             f"({length} bytes at {offset}, a {w}x{h} level needs {want})")
-        surfaces.append((offset, fmt.surface_bytes(w, h)))
+                      height=max(1, height), level_sizes=shapes, key_values=key_values, dfd=dfd,
+                      supercompression="zstd" if scheme == 2 else None)
     if decode is None:
         decode = fmt.name != "bc6h"
-    if decode:
-        for m, ((h, w), (offset, size)) in enumerate(zip(shapes, surfaces)):
-            level = np.empty((elements, h, w, fmt.channels), np.float32)
-            for e in range(elements):
-                level[e] = decode_surface(data[offset + e * size:offset + (e + 1) * size], fmt,
-                                          (h, w), source)
-            image.levels.append(level)
+    for m, (h, w) in enumerate(shapes):
+        offset, length, raw_length = LEVEL.unpack_from(data, 12 + HEADER.size + LEVEL.size * m)
+        size = fmt.surface_bytes(w, h)
+        want = elements * size
+        if offset + length > len(data) or (length if not scheme else raw_length) != want:
+            raise InputError(f"{source}: KTX2 level {m} is truncated or of the wrong size "
+                             f"({length} bytes at {offset}, a {w}x{h} level needs {want})")
+        if not decode:
+            continue
+        level_bytes = data[offset:offset + length]
+        if scheme:
+            level_bytes = _unzstd(level_bytes, want, f"{source}: KTX2 level {m}")
+        level = np.empty((elements, h, w, fmt.channels), np.float32)
+        for e in range(elements):
+            level[e] = decode_surface(level_bytes[e * size:(e + 1) * size], fmt, (h, w), source)
+        image.levels.append(level)
     return image
+
+
+def _unzstd(frame, length, where):
+    import zstandard
+    try:
+        out = zstandard.ZstdDecompressor().decompress(bytes(frame), max_output_size=length)
+    except zstandard.ZstdError as e:
+        raise InputError(f"{where}: its Zstandard data does not decompress ({e})") from None
+    if len(out) != length:
+        raise InputError(f"{where}: decompresses to {len(out)} bytes, not {length}")
+    return out
 
 
 def read_ktx2(path, decode=True):

@@ -51,9 +51,20 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          multiscatter=False, cloth=False, cube_format="rgba16f", bc6h_quality="basic",
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
-         up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None):
+         up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
+         target=None, supercompress=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
-    manifest.json. Returns the manifest as a dict. progress(label, level, done, total)."""
+    manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
+    (pipeline/targets.py). Returns the manifest as a dict. progress(label, level, done, total)."""
+    if target is not None:
+        return _bake_target(inputs, out_dir, target, size, levels, samples, source_size, clamp,
+                            irradiance_size, bands, window, strength, sanitize, input_space,
+                            output_space, rotate, up, mirror, progress,
+                            None if cube_format == "rgba16f" else cube_format,
+                            supercompress, lobe)
+    if supercompress and format != "ktx2":
+        raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
+                         "add --format ktx2")
     if format not in ("dds", "ktx2", "exr"):
         raise UsageError(f"--format {format!r}: bake writes dds, ktx2 or exr")
     if format == "exr" and cube_format not in ("rgba16f", "rgba32f"):
@@ -102,10 +113,11 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         common["envbake:frame"] = frames.summary(rotate, up, mirror)
     parts = [{"envbake:source": p} for p in inputs]
     write_cube(os.path.join(out_dir, "irradiance" + ext), irradiance_cubes, cube_format, dds_header,
-               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice, bc6h_quality)
+               dict(common, **{"envbake:kind": "irradiance E/pi"}), parts, lattice, bc6h_quality,
+               supercompress)
     write_cube(os.path.join(out_dir, "specular" + ext), specular_cubes, cube_format, dds_header,
                dict(common, **chain_attributes), parts,
-               lattice, bc6h_quality)
+               lattice, bc6h_quality, supercompress)
     write_lut(os.path.join(out_dir, lut_name), lut, lut_format, dds_header, multiscatter)
     if ltc:
         write_ltc(os.path.join(out_dir, "ltc" + ext), ltc_tables(ltc_size), ltc_format)
@@ -150,6 +162,70 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                "axes": LTC_AXES, "brdf": "GGX, height-correlated Smith, cosine included, F = 1",
                "specular": "LTC form factor x (F0 t2.x + (F90 - F0) t2.y)"}] if ltc else [])
         + ([dict(multitap_record, container=format)] if multitap else []),
+    }
+    write_bytes(os.path.join(out_dir, "manifest.json"),
+                (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
+    return manifest
+
+
+def _bake_target(inputs, out_dir, name, size, levels, samples, source_size, clamp,
+                 irradiance_size, bands, window, strength, sanitize, input_space, output_space,
+                 rotate, up, mirror, progress, cube_format, supercompress, lobe):
+    """bake --target: one environment into the engine's files and manifest.json."""
+    from . import targets
+    from ..io.files import input_stem
+    target = targets.target_for(name)
+    if len(inputs) != 1:
+        raise UsageError(f"--target {name} bakes one environment, not {len(inputs)}; run one "
+                         "bake per input")
+    if lobe != "ggx":
+        raise UsageError(f"--target {name}: engines read GGX chains, not --lobe {lobe}")
+    if bands != 3:
+        raise UsageError(f"--target {name}: engines read 3 SH bands, not --bands {bands}")
+    if supercompress and name != "bevy":
+        raise UsageError(f"--supercompress: only the bevy target writes KTX2")
+    path = os.fspath(inputs[0])
+    stem = input_stem(path)
+    levels = targets.levels_for(target, size, levels)
+    roughness = targets.roughness_for(target, size, levels)
+    names = targets.file_names(target, stem)
+    refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
+    os.makedirs(out_dir, exist_ok=True)
+    env = load_environment(path, sanitize=sanitize, input_space=input_space,
+                           working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+    frame = np.asarray(target.frame, float)
+    env.frame = frame @ env.frame
+    source = _source_record(path, env)
+    c = sh(env, bands=bands, window=window, strength=strength)
+    callback = (lambda level, done, total: progress(path, level, done, total)) if progress else None
+    chain = prefilter(env, size=size, levels=levels, samples=samples, source_size=source_size,
+                      clamp=clamp, progress=callback, roughness=roughness)
+    irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
+    del env
+    records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
+                                         c.irradiance, chain[0],
+                                         cube_format, "zstd" if supercompress is None else supercompress)
+    for record in records:
+        if record["kind"] in ("specular", "babylon_env"):
+            record["roughness_per_level"] = roughness
+            record["alpha_per_level"] = [r * r for r in roughness]
+        if record["kind"] == "irradiance":
+            record.update(method="sh", window=c.window)
+    colour_space = colour.canonical_name(output_space)
+    manifest = {
+        "envbake": __version__,
+        "target": {"name": name, "frame": frame.tolist(),
+                   "frame_meaning": "engine direction = frame @ envbake world direction",
+                   "roughness_mapping": target.mapping, "levels": levels},
+        "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror)),
+        "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),
+        "sources": [source],
+        "array_order": [path],
+        "outputs": [{"file": None, "kind": "sh", "container": "none", "bands": bands,
+                     "window": c.window,
+                     "coefficients": [{"radiance": c.radiance.tolist(),
+                                       "irradiance": c.irradiance.tolist()}],
+                     "note": "in the engine's frame; carried in the engine's files"}] + records,
     }
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..sphere.environment import Environment
 from ..errors import InputError
-from ..io import dds, images, ktx2, layouts
+from ..io import babylon_env, dds, images, ktx1, ktx2, layouts
 from ..lighting import colour
 from ..sphere.frames import frame_matrix
 from ..sphere.geometry import FACE_SHORT
@@ -18,6 +18,15 @@ from ..sphere.resample import from_openexr_latlong
 
 log = logging.getLogger("envbake")
 GPU_CONTAINERS = {".dds": dds.read_dds, ".ktx2": ktx2.read_ktx2}
+
+
+def _env_levels(path):
+    with open(path, "rb") as f:
+        return babylon_env.decode_env(f.read(), path)[1]
+
+
+# the cube chains of engine targets: Filament's KTX1, Babylon.js's .env
+ENGINE_CUBES = {".ktx": lambda path: ktx1.read_ktx1(path).levels, ".env": _env_levels}
 
 
 def extension(path):
@@ -132,6 +141,8 @@ def read_cube_levels(path, cube=0):
     of a DDS or KTX2 cube map (array), or part `cube` of an OpenEXR cube env map up to its
     `envbake:levels` (the roughness levels; the whole chain without the attribute)."""
     path = os.fspath(path)
+    if extension(path) in ENGINE_CUBES:            # an engine target's cube (one, row 0 first)
+        return ENGINE_CUBES[extension(path)](path), "gl"
     if extension(path) in GPU_CONTAINERS:
         d = GPU_CONTAINERS[extension(path)](path)
         if not d.cube:

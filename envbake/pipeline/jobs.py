@@ -86,14 +86,16 @@ def irradiance(env=None, size=IRRADIANCE_SIZE, method="sh", window="auto", stren
 
 
 def prefilter(env, size=256, levels=None, samples=None, source_size=None, clamp=None,
-              progress=None, lattice="gl", lobe="ggx", phong_exponents=None):
+              progress=None, lattice="gl", lobe="ggx", phong_exponents=None, roughness=None):
     """The prefiltered specular mip chain: a list of (6, n, n, 3) on `lattice`, level i of L
-    holding GGX at perceptual roughness i/(L-1), or with lobe='phong' the normalised Phong
-    lobe of phong_exponents[i] (default cmft's phongbrdf mapping, 2^(10 (1 - i/(L-1)) + 1))."""
+    holding GGX at perceptual roughness i/(L-1) (or roughness[i]: an engine's mapping), or
+    with lobe='phong' the normalised Phong lobe of phong_exponents[i] (default cmft's
+    phongbrdf mapping, 2^(10 (1 - i/(L-1)) + 1))."""
     from ..lighting.specular import prefilter_environment
     return prefilter_environment(environment(env), size=size, levels=levels, samples=samples,
                                  source_size=source_size, clamp=clamp, progress=progress,
-                                 lattice=lattice, lobe=lobe, exponents=phong_exponents)
+                                 lattice=lattice, lobe=lobe, exponents=phong_exponents,
+                                 roughness=roughness)
 
 
 def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):

@@ -84,14 +84,18 @@ def _primaries(attributes):
 
 
 def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None,
-               part_attributes=None, lattice="gl", bc6h_quality="basic"):
+               part_attributes=None, lattice="gl", bc6h_quality="basic", supercompress=None):
     """Write cube mip chains (a list of cubes, each a list of (6, n, n, C) levels) to one .dds
     or .ktx2 (a cube map, or a cube-map array for several) or .exr (OpenEXR cube env map, one
     part per cube). format: a pixel format of io/formats.py (for EXR: rgba16f -> half,
     rgba32f -> float). `lattice` says which texel directions the faces were computed at; it
     must be the container's (`lattice_for(path)`): envbake computes OpenEXR cubes at
-    OpenEXR's own directions rather than flipping faces made for OpenGL."""
+    OpenEXR's own directions rather than flipping faces made for OpenGL. supercompress:
+    "zstd" Zstandard-supercompresses a KTX2's levels."""
     ext = extension(path)
+    if supercompress and ext != ".ktx2":
+        raise UsageError(f"--supercompress {supercompress}: only KTX2 files are supercompressed, "
+                         f"not {ext}; use --format ktx2")
     if ext not in (".dds", ".ktx2", ".exr"):
         raise UsageError(f"{path}: a cube map is written as .dds, .ktx2 or .exr, not "
                          f"{ext or 'no extension'}")
@@ -112,7 +116,8 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
         write_bytes(path, ktx2.encode_ktx2(levels, format, cube=True, array=len(cubes) > 1,
                                            key_values=_ktx2_metadata(attrs, len(cubes[0])),
                                            target=path, bc6h_quality=bc6h_quality,
-                                           primaries=_primaries(attributes)))
+                                           primaries=_primaries(attributes),
+                                           supercompress=supercompress))
     elif len(cubes) == 1:
         attrs = dict(attributes or {}, **(part_attributes or [{}])[0])
         attrs["envbake:levels"] = len(cubes[0])
@@ -156,7 +161,8 @@ def write_flat(path, img, format, dds_header, attributes, bc6h_quality="basic"):
     if ext == ".ktx2":
         return write_bytes(path, ktx2.encode_ktx2([img[None]], format, key_values=_ktx2_metadata(attributes),
                                                   target=path, bc6h_quality=bc6h_quality,
-                                                  primaries=_primaries(attributes)))
+                                                  primaries=_primaries(attributes),
+                                           supercompress=supercompress))
     return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
                               attributes)
 

@@ -1,0 +1,155 @@
+"""Engine targets: `bake --target babylon|filament|bevy` writes what each engine's own loader
+and shader expect, so the files render in it as they are. The facts, from each engine's source:
+
+    +----------+-----------------+---------------------------+-----------------------------+
+    | target   | frame (engine   | level l of L holds        | files                       |
+    |          | = F envbake)    |                           |                             |
+    +----------+-----------------+---------------------------+-----------------------------+
+    | babylon  | z negated: left | alpha_l = 2^(l/s)/N, s =  | NAME.env (RGBD PNGs, the    |
+    |          | handed, +Y up   | 0.8, level 0 a mirror;    | spherical polynomial), and  |
+    |          |                 | L = log2 N + 1            | NAME.dds, the same chain    |
+    | filament | turned 180 deg  | r_l = 1 - sqrt(1 - l/(L-1)) | NAME_ibl.ktx (KTX1, the   |
+    |          | about +Y        | (lod = (L-1) r (2 - r))   | chain, key "sh"), and       |
+    |          |                 |                           | NAME_skybox.ktx             |
+    | bevy     | z negated       | r_l = l/(L-1)             | NAME_diffuse.ktx2 (E/pi),   |
+    |          | (cube lookups   |                           | NAME_specular.ktx2; rgb9e5  |
+    |          | at (x, y, -z))  |                           | + Zstandard                 |
+    +----------+-----------------+---------------------------+-----------------------------+
+
+Babylon.js 9: pbrBlockReflection.fx takes lod = s log2(N alphaG) with alphaG = r^2 + 0.0005
+(pbrHelperFunctions.fx, MINIMUMVARIANCE) and s = lodGenerationScale, which HDRFiltering
+(hdrFiltering.ts) prefilters at alpha = 2^(lod/s)/N, lod 0 unfiltered; the scene is
+left-handed. Filament: lod = iblRoughnessOneLevel * r (2 - r) (cmgen's
+lodToPerceptualRoughness inverted), irradianceSh takes cmgen's pre-scaled SH (each E/pi
+coefficient times its basis constant, so sum sh_k P_k(n) = E/pi with P = 1, y, z, x, xy, yz,
+3z^2 - 1, zx, x^2 - y^2). Bevy 0.15+: environment_map.wgsl samples both maps at
+vec3(N.xy, -N.z) / vec3(R.xy, -R.z), radiance_level = r * (textureNumLevels - 1), and
+multiplies the diffuse map by the diffuse colour (it holds E/pi, as glTF-IBL-Sampler's
+Lambertian output); bevy_image's ktx2.rs reads cube KTX2 (faceCount 6) with every level,
+Zstandard-supercompressed or not.
+"""
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import UsageError
+from ..io import babylon_env, ktx1
+from ..io.atomic import write_bytes
+from ..lighting.roughness import level_roughness
+from ..lighting.specular import default_levels
+
+BABYLON_LOD_SCALE = 0.8
+BABYLON_MIN_VARIANCE = 0.0005
+# the SH basis constants of SPEC.md: Y_k = CONSTANT_k P_k(x, y, z)
+SH_CONSTANTS = np.array([0.5 / math.sqrt(math.pi)] + [math.sqrt(3 / (4 * math.pi))] * 3
+                        + [math.sqrt(15 / (4 * math.pi))] * 2 + [math.sqrt(5 / (16 * math.pi))]
+                        + [math.sqrt(15 / (4 * math.pi)), math.sqrt(15 / (16 * math.pi))])
+
+
+@dataclass(frozen=True)
+class Target:
+    name: str
+    frame: tuple             # rows of F: engine direction = F @ envbake direction
+    mapping: str             # in words, for the manifest
+    cube_format: str
+
+
+TARGETS = {
+    "babylon": Target("babylon", ((1, 0, 0), (0, 1, 0), (0, 0, -1)),
+                      "Babylon.js lodGenerationScale 0.8: alpha = 2^(l/0.8)/N (capped at 1), "
+                      "level 0 unfiltered, levels down to 1 x 1", "rgba16f"),
+    "filament": Target("filament", ((-1, 0, 0), (0, 1, 0), (0, 0, -1)),
+                       "Filament's lodToPerceptualRoughness, r = 1 - sqrt(1 - l/(L-1))",
+                       "r11g11b10f"),
+    "bevy": Target("bevy", ((1, 0, 0), (0, 1, 0), (0, 0, -1)),
+                   "linear perceptual roughness, r = l/(L-1) (Bevy's radiance_level)", "rgb9e5"),
+}
+
+
+def target_for(name):
+    if name not in TARGETS:
+        raise UsageError(f"--target {name!r}: use one of {', '.join(TARGETS)}")
+    return TARGETS[name]
+
+
+def levels_for(target, size, levels=None):
+    """The chain's level count: Babylon.js reads every level down to 1 x 1."""
+    if target.name == "babylon":
+        full = size.bit_length()
+        if levels not in (None, full):
+            raise UsageError(f"--levels {levels}: Babylon.js reads all {full} levels of a {size} "
+                             "face (down to 1 x 1); leave --levels out")
+        return full
+    return default_levels(size) if levels is None else levels
+
+
+def roughness_for(target, size, levels):
+    """Perceptual roughness of each level of the target's chain."""
+    if target.name == "babylon":
+        out = [0.0]
+        for level in range(1, levels):
+            alpha = 2.0 ** (level / BABYLON_LOD_SCALE) / size
+            out.append(math.sqrt(min(1.0, alpha)))
+        return out
+    mapping = "filament" if target.name == "filament" else "envbake"
+    return [level_roughness(mapping, level, levels) for level in range(levels)]
+
+
+def file_names(target, stem):
+    return {"babylon": [f"{stem}.env", f"{stem}.dds"],
+            "filament": [f"{stem}_ibl.ktx", f"{stem}_skybox.ktx"],
+            "bevy": [f"{stem}_diffuse.ktx2", f"{stem}_specular.ktx2"]}[target.name]
+
+
+def filament_sh(irradiance):
+    """cmgen's pre-scaled SH: E/pi coefficient k times basis constant k (9 rows)."""
+    return np.asarray(irradiance, np.float64)[:9] * SH_CONSTANTS[:, None]
+
+
+def filament_sh_text(irradiance):
+    """The KTX key "sh" as cmgen writes it: one "r g b" line per coefficient."""
+    return "".join(" ".join(f"{v:.9g}" for v in row) + "\n" for row in filament_sh(irradiance))
+
+
+def write_target_files(target, out_dir, stem, chain, irradiance_cube, sh_rows, skybox,
+                       cube_format=None, supercompress="zstd"):
+    """Write the engine's files into out_dir; returns their manifest records."""
+    names = file_names(target, stem)
+    paths = [os.path.join(out_dir, n) for n in names]
+    fmt = cube_format or target.cube_format
+    if target.name == "babylon":
+        polynomial = babylon_env.babylon_polynomial(sh_rows)
+        write_bytes(paths[0], babylon_env.encode_env(chain, polynomial, BABYLON_LOD_SCALE, paths[0]))
+        from .outputs import write_cube
+        write_cube(paths[1], [chain], fmt)
+        return [{"file": names[0], "kind": "babylon_env", "container": "env", "version": 2,
+                 "image_type": "image/png, RGBD", "face_size": chain[0].shape[1],
+                 "levels": len(chain), "lod_generation_scale": BABYLON_LOD_SCALE,
+                 "irradiance": "spherical polynomial of E/pi (Babylon's basis)",
+                 "polynomial": polynomial},
+                {"file": names[1], "kind": "specular", "container": "dds", "pixel_format": fmt,
+                 "face_size": chain[0].shape[1], "levels": len(chain),
+                 "loader": "CubeTexture.CreateFromPrefilteredData"}]
+    if target.name == "filament":
+        write_bytes(paths[0], ktx1.encode_ktx1(chain, fmt, {"sh": filament_sh_text(sh_rows)},
+                                               paths[0]))
+        write_bytes(paths[1], ktx1.encode_ktx1([skybox], fmt, {}, paths[1]))
+        return [{"file": names[0], "kind": "specular", "container": "ktx1", "pixel_format": fmt,
+                 "face_size": chain[0].shape[1], "levels": len(chain),
+                 "key_values": {"sh": "cmgen's pre-scaled SH of E/pi, 9 lines r g b"},
+                 "sh": filament_sh(sh_rows).tolist(),
+                 "loader": "Engine.createIblFromKtx1; IndirectLight.Builder.irradianceSh(3, sh)"},
+                {"file": names[1], "kind": "skybox", "container": "ktx1", "pixel_format": fmt,
+                 "face_size": skybox.shape[1], "levels": 1, "loader": "Engine.createSkyFromKtx1"}]
+    from .outputs import write_cube
+    write_cube(paths[0], [[irradiance_cube]], fmt, supercompress=supercompress)
+    write_cube(paths[1], [chain], fmt, supercompress=supercompress)
+    return [{"file": names[0], "kind": "irradiance", "container": "ktx2", "pixel_format": fmt,
+             "supercompression": supercompress or "none", "stores": "E/pi",
+             "face_size": irradiance_cube.shape[1], "levels": 1,
+             "loader": "EnvironmentMapLight.diffuse_map"},
+            {"file": names[1], "kind": "specular", "container": "ktx2", "pixel_format": fmt,
+             "supercompression": supercompress or "none", "face_size": chain[0].shape[1],
+             "levels": len(chain), "loader": "EnvironmentMapLight.specular_map"}]
