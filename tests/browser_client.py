@@ -3,11 +3,15 @@ driven by npm's puppeteer-core (pointed at that binary: no browser download) wit
 tests/browser/drive.mjs. Pages are opened from file:// (the viewer must work offline) or
 from a server on 127.0.0.1 only."""
 import base64
+import contextlib
+import functools
+import http.server
 import json
 import os
 import pathlib
 import shutil
 import subprocess
+import threading
 
 import numpy as np
 
@@ -43,3 +47,31 @@ def png_pixels(data_url, path):
     with open(path, "wb") as f:
         f.write(base64.b64decode(data_url.split(",", 1)[1]))
     return np.asarray(oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8))[..., :3]
+
+
+@contextlib.contextmanager
+def serve(folder):
+    """A static server of `folder` on 127.0.0.1 (an ephemeral port), wasm as application/wasm;
+    yields its base URL."""
+    class Handler(http.server.SimpleHTTPRequestHandler):
+        extensions_map = {**http.server.SimpleHTTPRequestHandler.extensions_map,
+                          ".wasm": "application/wasm", ".mjs": "text/javascript"}
+
+        def log_message(self, *args):
+            pass
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0),
+                                             functools.partial(Handler, directory=str(folder)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+
+
+def save_png(pixels, path):
+    """Write (H, W, 3) uint8 pixels as a PNG (failure pictures, README figures)."""
+    import OpenImageIO as oiio
+    pixels = np.ascontiguousarray(pixels, np.uint8)
+    buf = oiio.ImageBuf(oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 3, "uint8"))
+    buf.set_pixels(oiio.ROI(), pixels)
+    buf.write(str(path))

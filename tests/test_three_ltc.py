@@ -3,11 +3,8 @@
 RectAreaLight and MeshStandardMaterial rendering a floor in headless Chromium, served on
 127.0.0.1. The picture must match three.js's built-in tables (Heitz's fit of the same BRDF),
 and a transposed table must not."""
-import functools
-import http.server
 import os
 import shutil
-import threading
 
 import numpy as np
 import pytest
@@ -15,7 +12,7 @@ import pytest
 from envbake._version import __version__
 from envbake.io.js_module import encode_ltc_module
 
-from browser_client import drive, png_pixels
+from browser_client import drive, png_pixels, serve
 from clients import node_package
 from conftest import invoke
 
@@ -32,12 +29,8 @@ def served(tmp_path_factory, ltc64):
     shutil.copy(os.path.join(HERE, "browser", "three_ltc.html"), folder / "index.html")
     (folder / "ltc.js").write_text(encode_ltc_module(ltc64, __version__))
     os.symlink(node_package(THREE), folder / "three")
-    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(folder))
-    handler.log_message = lambda *args: None
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    yield folder, f"http://127.0.0.1:{server.server_address[1]}/index.html"
-    server.shutdown()
+    with serve(folder) as base:
+        yield folder, base + "index.html"
 
 
 @pytest.fixture(scope="module")

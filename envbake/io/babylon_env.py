@@ -119,6 +119,8 @@ def decode_env(data, source=".env file"):
         raise InputError(f"{source}: {len(mipmaps)} images for a {size} face; Babylon.js reads "
                          f"{6 * size.bit_length()}")
     import OpenImageIO as oiio
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)      # RGBD's alpha as stored, not multiplied in
     with tempfile.TemporaryDirectory(prefix="envbake-env-") as directory:
         path = os.path.join(directory, "face.png")
         for m in range(size.bit_length()):
@@ -128,7 +130,7 @@ def decode_env(data, source=".env file"):
                 entry = mipmaps[6 * m + face]
                 with open(path, "wb") as f:
                     f.write(data[base + entry["position"]:base + entry["position"] + entry["length"]])
-                inp = oiio.ImageInput.open(path)
+                inp = oiio.ImageInput.open(path, config)
                 if inp is None:
                     raise InputError(f"{source}: level {m} face {face} is not a PNG")
                 pixels = inp.read_image(0, 0, 0, 4, "uint8")

@@ -161,8 +161,7 @@ def write_flat(path, img, format, dds_header, attributes, bc6h_quality="basic"):
     if ext == ".ktx2":
         return write_bytes(path, ktx2.encode_ktx2([img[None]], format, key_values=_ktx2_metadata(attributes),
                                                   target=path, bc6h_quality=bc6h_quality,
-                                                  primaries=_primaries(attributes),
-                                           supercompress=supercompress))
+                                                  primaries=_primaries(attributes)))
     return images.write_image(path, img, exr_pixel_type(format) if ext == ".exr" else "float",
                               attributes)
 
