@@ -24,9 +24,16 @@ def spot_environment(path, width=256):
     return path
 
 
-def preview_pixels(bake_dir):
-    """envbake's preview of the grid, as the pages write it: clamp(linear)^(1/2.2) in 8 bits;
-    and the mask of each sphere's inner 90% disc."""
+def srgb(linear):
+    """The sRGB transfer function of clamp(linear, 0, 1)."""
+    x = np.clip(linear, 0, 1)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
+
+
+def preview_pixels(bake_dir, encode="gamma"):
+    """envbake's preview of the grid, as the pages write it in 8 bits: clamp(linear)^(1/2.2)
+    (Babylon.js's toGammaSpace) or sRGB (Filament's output); and the mask of each sphere's
+    inner 90% disc."""
     img, lay = render_spheres(load_bake(bake_dir), width=WIDTH, cols=COLS, supersample=2)
     yy, xx = np.mgrid[0:HEIGHT, 0:WIDTH] + 0.5
     discs = {}
@@ -34,10 +41,68 @@ def preview_pixels(bake_dir):
         for col in range(COLS):
             cx, cy = lay["centre"](row, col)
             discs[row, col] = (xx - cx) ** 2 + (yy - cy) ** 2 <= (0.9 * lay["radius"]) ** 2
-    return np.round(np.clip(img, 0, 1) ** (1 / 2.2) * 255), discs
+    encoded = srgb(img) if encode == "srgb" else np.clip(img, 0, 1) ** (1 / 2.2)
+    return np.round(encoded * 255), discs
 
 
 def sphere_differences(a, b, discs):
     """{(row, col): mean |a - b| over that sphere's disc}, in 8-bit levels."""
     d = np.abs(np.asarray(a, float) - np.asarray(b, float)).mean(axis=2)
     return {k: float(d[m].mean()) for k, m in discs.items()}
+
+
+CELL = WIDTH // COLS
+RADIUS = 0.42 * CELL
+GOLD = (1.0, 0.782, 0.344)
+
+
+def spheres_glb(path, mirror_x=False, stacks=64, slices=128):
+    """A glTF 2.0 binary of the grid's 12 spheres (metallic-roughness materials: white
+    dielectric row, gold row; roughness col/5), in pixel units centred on the origin; with
+    mirror_x the columns run along -x (a camera looking down +Z sees them left to right)."""
+    import json
+    import struct
+    theta = np.linspace(0, np.pi, stacks + 1)[:, None]
+    phi = np.linspace(0, 2 * np.pi, slices + 1)[None, :]
+    n = np.stack([np.sin(theta) * np.cos(phi), np.cos(theta) * np.ones_like(phi),
+                  np.sin(theta) * np.sin(phi)], -1).reshape(-1, 3).astype(np.float32)
+    pos = (n * RADIUS).astype(np.float32)
+    idx = []
+    for i in range(stacks):
+        for j in range(slices):
+            a, b = i * (slices + 1) + j, (i + 1) * (slices + 1) + j
+            idx += [a, a + 1, b, a + 1, b + 1, b]
+    idx = np.asarray(idx, np.uint32)
+    blob = pos.tobytes() + n.tobytes() + idx.tobytes()
+    views = [{"buffer": 0, "byteOffset": 0, "byteLength": pos.nbytes, "target": 34962},
+             {"buffer": 0, "byteOffset": pos.nbytes, "byteLength": n.nbytes, "target": 34962},
+             {"buffer": 0, "byteOffset": 2 * pos.nbytes, "byteLength": idx.nbytes, "target": 34963}]
+    accessors = [{"bufferView": 0, "componentType": 5126, "count": len(pos), "type": "VEC3",
+                  "min": [-RADIUS] * 3, "max": [RADIUS] * 3},
+                 {"bufferView": 1, "componentType": 5126, "count": len(n), "type": "VEC3"},
+                 {"bufferView": 2, "componentType": 5125, "count": len(idx), "type": "SCALAR"}]
+    materials, meshes, nodes = [], [], []
+    for row in range(2):
+        for col in range(COLS):
+            k = len(materials)
+            colour = [1.0, 1.0, 1.0] if row == 0 else list(GOLD)
+            materials.append({"name": f"m{row}{col}", "pbrMetallicRoughness": {
+                "baseColorFactor": colour + [1.0], "metallicFactor": float(row),
+                "roughnessFactor": col / (COLS - 1)}})
+            meshes.append({"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1},
+                                           "indices": 2, "material": k}]})
+            x = (col + 0.5) * CELL - WIDTH / 2
+            nodes.append({"mesh": k, "name": f"s{row}{col}",
+                          "translation": [-x if mirror_x else x, HEIGHT / 2 - (row + 0.5) * CELL, 0.0]})
+    doc = {"asset": {"version": "2.0", "generator": "envbake tests"}, "scene": 0,
+           "scenes": [{"nodes": list(range(len(nodes)))}], "nodes": nodes, "meshes": meshes,
+           "materials": materials, "accessors": accessors, "bufferViews": views,
+           "buffers": [{"byteLength": len(blob)}]}
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    blob += b"\0" * (-len(blob) % 4)
+    body = (struct.pack("<II", len(text), 0x4E4F534A) + text
+            + struct.pack("<II", len(blob), 0x004E4942) + blob)
+    with open(path, "wb") as f:
+        f.write(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
+    return path
