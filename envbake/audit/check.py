@@ -128,6 +128,8 @@ def _sh_of_irradiance(record, records, cube, path):
     """(bands, window) when the manifest says the irradiance map evaluates SH rows."""
     if record.get("method") != "sh":
         return None
+    if isinstance(record.get("window"), dict) and isinstance(record.get("bands"), int):
+        return record["bands"], dict(record["window"])       # an engine target's own record
     sh = [out for out in records if out["kind"] == "sh"]
     try:
         window = sh[0]["window"]

@@ -210,7 +210,7 @@ def _bake_target(inputs, out_dir, name, size, levels, samples, source_size, clam
             record["roughness_per_level"] = roughness
             record["alpha_per_level"] = [r * r for r in roughness]
         if record["kind"] == "irradiance":
-            record.update(method="sh", window=c.window)
+            record.update(method="sh", bands=bands, window=c.window)
     colour_space = colour.canonical_name(output_space)
     manifest = {
         "envbake": __version__,
