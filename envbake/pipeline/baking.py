@@ -57,6 +57,12 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
     (pipeline/targets.py). Returns the manifest as a dict. progress(label, level, done, total)."""
     if target is not None:
+        for name, given in (("--format", format != "dds"), ("--ltc", ltc), ("--multitap", multitap),
+                            ("--multiscatter", multiscatter), ("--cloth", cloth),
+                            ("--irradiance-method exact", irradiance_method != "sh")):
+            if given:
+                raise UsageError(f"{name} does not go with --target {target}: the target fixes the "
+                                 "files the engine reads; bake the rest without --target")
         return _bake_target(inputs, out_dir, target, size, levels, samples, source_size, clamp,
                             irradiance_size, bands, window, strength, sanitize, input_space,
                             output_space, rotate, up, mirror, progress,
@@ -183,7 +189,12 @@ def _bake_target(inputs, out_dir, name, size, levels, samples, source_size, clam
     if bands != 3:
         raise UsageError(f"--target {name}: engines read 3 SH bands, not --bands {bands}")
     if supercompress and name != "bevy":
-        raise UsageError(f"--supercompress: only the bevy target writes KTX2")
+        raise UsageError("--supercompress: only the bevy target writes KTX2")
+    if name == "filament" and cube_format not in (None, "r11g11b10f", "rgba32f"):
+        raise UsageError(f"--cube-format {cube_format}: Filament's KTX1 loader reads r11g11b10f "
+                         "(the default) or rgba32f (written as RGB32F)")
+    if name == "filament" and cube_format == "rgba32f":
+        cube_format = "rgb32f"
     path = os.fspath(inputs[0])
     stem = input_stem(path)
     levels = targets.levels_for(target, size, levels)
