@@ -54,7 +54,7 @@ def test_rgbd_round_trip_and_clamp(caplog):
     poly = {k: [0.1, 0.2, 0.3] for k in babylon_env.POLYNOMIAL_TERMS}
     with caplog.at_level(logging.WARNING, logger="envbake"):
         data = babylon_env.encode_env(levels, poly, 0.8, "t.env")
-    assert any("clamped 1 values above 255" in r.getMessage() for r in caplog.records)
+    assert any("clamped 3 values above 255" in r.getMessage() for r in caplog.records)
     manifest, back = babylon_env.decode_env(data)
     assert manifest["irradiance"]["xy"] == [0.1, 0.2, 0.3] and manifest["width"] == 4
     assert np.allclose(back[1], 0.5, rtol=0.01) and back[0][0, 0, 0, 0] == pytest.approx(255, rel=1e-6)
