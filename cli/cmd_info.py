@@ -34,6 +34,7 @@ def command(files, as_json):
         if "roughness_levels" in info:
             click.echo(f"  roughness levels {info['roughness_levels']}")
         for key, value in info.get("key_values", {}).items():
+            value = " / ".join(value.split("\n")).strip(" /")       # Filament's sh: 9 lines
             shown = value if len(value) <= 100 else value[:97] + "..."
             click.echo(f"  {key}: {shown}")
         if not info.get("decoded", True):

@@ -58,3 +58,31 @@ def test_rgbd_round_trip_and_clamp(caplog):
     manifest, back = babylon_env.decode_env(data)
     assert manifest["irradiance"]["xy"] == [0.1, 0.2, 0.3] and manifest["width"] == 4
     assert np.allclose(back[1], 0.5, rtol=0.01) and back[0][0, 0, 0, 0] == pytest.approx(255, rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def target_bakes(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("targets")
+    for target in ("babylon", "filament"):
+        r = invoke("bake", f"{DATA}/sky_sun.hdr", "-o", folder / target, "--size", 32,
+                   "--target", target, "-q")
+        assert r.exit_code == 0, r.stderr
+    return folder
+
+
+def test_engine_files_are_inputs_and_info_reads_them(target_bakes):
+    env, ktx = target_bakes / "babylon" / "sky_sun.env", target_bakes / "filament" / "sky_sun_ibl.ktx"
+    r = invoke("info", env, ktx)
+    assert r.exit_code == 0, r.stderr
+    assert "container env, format rgbd png, layout cube" in r.stdout and "6 level(s)" in r.stdout
+    assert "container ktx, format r11g11b10f" in r.stdout and "sh: " in r.stdout
+    for path in (env, ktx):
+        r = invoke("sh", path)
+        assert r.exit_code == 0 and '"bands": 3' in r.stdout, r.stderr
+
+
+@pytest.mark.parametrize("command", ["preview", "view"])
+def test_preview_and_view_say_what_a_target_bake_is(target_bakes, tmp_path, command):
+    r = invoke(command, target_bakes / "filament", "-o", tmp_path / ("x.png" if command == "preview" else "x.html"))
+    assert r.exit_code == 2 and "--target filament bake" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -93,6 +93,8 @@ def read_raw(path):
                                  "must be square and of one size")
             faces.append(as_rgb(img))
         return ("cube", np.stack(faces), "faces", "gl")
+    if extension(path) in ENGINE_CUBES:            # Filament's KTX1, Babylon.js's .env: level 0
+        return ("cube", ENGINE_CUBES[extension(path)](path)[0], f"{extension(path)[1:]}-cube", "gl")
     if extension(path) in GPU_CONTAINERS:
         d = GPU_CONTAINERS[extension(path)](path)
         name = extension(path)[1:]

@@ -4,8 +4,8 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..io import dds, images, ktx2, layouts
-from .inputs import extension, read_raw
+from ..io import dds, images, ktx1, ktx2, layouts
+from .inputs import ENGINE_CUBES, extension, read_cube_levels, read_raw
 
 
 def statistics(arr):
@@ -47,6 +47,18 @@ def inspect_file(path):
                 info["environment_layout"] = layouts.detect_layout(d.width, d.height, path)
             except InputError:
                 pass
+        return info
+    if extension(path) in ENGINE_CUBES:
+        levels, _ = read_cube_levels(path)
+        info.update(container=extension(path)[1:], layout="cube", width=levels[0].shape[1],
+                    height=levels[0].shape[1], levels=len(levels),
+                    level_sizes=[[lv.shape[1]] * 2 for lv in levels])
+        if extension(path) == ".ktx":
+            k = ktx1.read_ktx1(path)
+            info.update(format=k.format, key_values=k.key_values)
+        else:
+            info.update(format="rgbd png")
+        info.update(statistics(levels[0]))
         return info
     if "{face}" in path:
         kind, pixels, layout, _ = read_raw(path)

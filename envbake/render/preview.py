@@ -101,6 +101,11 @@ def load_bake(path):
     try:
         with open(manifest_path, "rb") as f:
             manifest = json.loads(f.read().decode("utf-8"))
+        if isinstance(manifest, dict) and isinstance(manifest.get("target"), dict):
+            raise InputError(f"{manifest_path}: a --target {manifest['target'].get('name')} bake "
+                             "holds the engine's files, in its frame and roughness mapping, and no "
+                             "BRDF LUT; preview or view an envbake bake of the same input "
+                             "(`envbake bake IN -o DIR`), or `envbake check` this one")
         (spec_file, lut_file, irr_sh, source, settings, exponents,
          ltc_files) = _manifest_part(manifest_path, manifest)
         conventions = dict(manifest.get("conventions") or {})
