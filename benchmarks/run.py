@@ -466,6 +466,9 @@ def main():
                                       "--size", "512"], ("prefilter:512", sky)),
         ("lut 128", [exe, "lut", "-o", os.path.join(tmp, "lut.dds")], ("lut", "-")),
         ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
+        *[(f"bake --target {t} 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, f"bake_{t}"),
+                                           "--target", t], None)
+          for t in ("babylon", "filament", "bevy")],
         ("bake data_synthetic/* (array of 4)", [exe, "bake", *synthetic, "-o",
                                                 os.path.join(tmp, "bake_synthetic")], None),
         ("check bake 1024x512", [exe, "check", os.path.join(tmp, "warm"), "-s", sky], None),

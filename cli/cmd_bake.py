@@ -16,10 +16,9 @@ from .progress import level_progress
 @click.option("--format", "container", type=click.Choice(["dds", "ktx2", "exr"]), default="dds",
               show_default=True, help="Container of the cube maps and the LUT.")
 @prefilter_options
-@click.option("--cube-format", type=click.Choice(CUBE_FORMATS), default="rgba16f",
-              show_default=True,
+@click.option("--cube-format", type=click.Choice(CUBE_FORMATS), default=None,
               help="Pixel format of the cube maps (bc6h: DDS and KTX2; EXR: rgba16f = half, "
-                   "rgba32f = float).")
+                   "rgba32f = float). Default: rgba16f, or the --target's own.")
 @bc6h_quality_option
 @size_option(32, "Face size of the irradiance map.", name="--irradiance-size")
 @click.option("--irradiance-method", type=click.Choice(["sh", "exact"]), default="sh",

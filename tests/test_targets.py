@@ -86,3 +86,12 @@ def test_preview_and_view_say_what_a_target_bake_is(target_bakes, tmp_path, comm
     r = invoke(command, target_bakes / "filament", "-o", tmp_path / ("x.png" if command == "preview" else "x.html"))
     assert r.exit_code == 2 and "--target filament bake" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_target_takes_an_explicit_cube_format(tmp_path):
+    from envbake.io import ktx2
+    r = invoke("bake", f"{DATA}/direction.exr", "-o", tmp_path / "out", "--size", 16,
+               "--target", "bevy", "--cube-format", "rgba16f", "-q")
+    assert r.exit_code == 0, r.stderr
+    image = ktx2.read_ktx2(tmp_path / "out" / "direction_specular.ktx2")
+    assert image.format == "rgba16f" and image.supercompression == "zstd"

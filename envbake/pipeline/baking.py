@@ -48,14 +48,15 @@ def _source_record(path, env):
 def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples=None,
          source_size=None, clamp=None, irradiance_size=IRRADIANCE_SIZE, irradiance_method="sh",
          bands=SH_BANDS, window="auto", strength=None, lut_size=LUT_SIZE, lut_samples=None,
-         multiscatter=False, cloth=False, cube_format="rgba16f", bc6h_quality="basic",
+         multiscatter=False, cloth=False, cube_format=None, bc6h_quality="basic",
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
          target=None, supercompress=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
-    (pipeline/targets.py). Returns the manifest as a dict. progress(label, level, done, total)."""
+    (pipeline/targets.py). cube_format None: rgba16f, or the target's own. Returns the manifest
+    as a dict. progress(label, level, done, total)."""
     if target is not None:
         for name, given in (("--format", format != "dds"), ("--ltc", ltc), ("--multitap", multitap),
                             ("--multiscatter", multiscatter), ("--cloth", cloth),
@@ -66,13 +67,14 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         return _bake_target(inputs, out_dir, target, size, levels, samples, source_size, clamp,
                             irradiance_size, bands, window, strength, sanitize, input_space,
                             output_space, rotate, up, mirror, progress,
-                            None if cube_format == "rgba16f" else cube_format,
+                            cube_format,
                             supercompress, lobe)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
                          "add --format ktx2")
     if format not in ("dds", "ktx2", "exr"):
         raise UsageError(f"--format {format!r}: bake writes dds, ktx2 or exr")
+    cube_format = cube_format or "rgba16f"
     if format == "exr" and cube_format not in ("rgba16f", "rgba32f"):
         raise UsageError(f"--cube-format {cube_format}: OpenEXR holds rgba16f (half) or rgba32f "
                          "(float); use --format dds or ktx2 for GPU formats")
