@@ -1,6 +1,4 @@
 """Options shared by several commands, defined once, and the default output names."""
-import os
-
 import click
 
 from envbake.config import MAX_SIZE

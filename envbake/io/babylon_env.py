@@ -26,7 +26,6 @@ The PNGs are written by OpenImageIO.
 import json
 import logging
 import os
-import struct
 import tempfile
 
 import numpy as np

@@ -39,6 +39,7 @@ from ..io import babylon_env, ktx1
 from ..io.atomic import write_bytes
 from ..lighting.roughness import level_roughness
 from ..lighting.specular import default_levels
+from .outputs import write_cube
 
 BABYLON_LOD_SCALE = 0.8
 BABYLON_MIN_VARIANCE = 0.0005
@@ -122,7 +123,6 @@ def write_target_files(target, out_dir, stem, chain, irradiance_cube, sh_rows, s
     if target.name == "babylon":
         polynomial = babylon_env.babylon_polynomial(sh_rows)
         write_bytes(paths[0], babylon_env.encode_env(chain, polynomial, BABYLON_LOD_SCALE, paths[0]))
-        from .outputs import write_cube
         write_cube(paths[1], [chain], fmt)
         return [{"file": names[0], "kind": "babylon_env", "container": "env", "version": 2,
                  "image_type": "image/png, RGBD", "face_size": chain[0].shape[1],
@@ -143,7 +143,6 @@ def write_target_files(target, out_dir, stem, chain, irradiance_cube, sh_rows, s
                  "loader": "Engine.createIblFromKtx1; IndirectLight.Builder.irradianceSh(3, sh)"},
                 {"file": names[1], "kind": "skybox", "container": "ktx1", "pixel_format": fmt,
                  "face_size": skybox.shape[1], "levels": 1, "loader": "Engine.createSkyFromKtx1"}]
-    from .outputs import write_cube
     write_cube(paths[0], [[irradiance_cube]], fmt, supercompress=supercompress)
     write_cube(paths[1], [chain], fmt, supercompress=supercompress)
     return [{"file": names[0], "kind": "irradiance", "container": "ktx2", "pixel_format": fmt,
