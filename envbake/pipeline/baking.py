@@ -230,7 +230,11 @@ def _bake_target(inputs, out_dir, name, size, levels, samples, source_size, clam
         "target": {"name": name, "frame": frame.tolist(),
                    "frame_meaning": "engine direction = frame @ envbake world direction",
                    "roughness_mapping": target.mapping, "levels": levels},
-        "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror)),
+        "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror),
+                            world=f"{name}'s: engine direction = target.frame @ envbake's "
+                                  "(right-handed, +Y up) direction; cube faces as below, in it",
+                            specular=f"level l of {levels}: {target.mapping}; n = v = r; GGX "
+                                     "D(h) (r.l) weighted mean of the radiance"),
         "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),
         "sources": [source],
         "array_order": [path],
