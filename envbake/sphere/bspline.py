@@ -25,6 +25,7 @@ from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL
 from .geometry import direction_to_face, face_direction, face_rect_solid_angle
+from .resample import bilinear_footprint
 
 MASK = np.array([1.0, 3.0, 3.0, 1.0]) / 8.0
 
@@ -48,14 +49,8 @@ def border_taps(n):
                     continue
                 x, y, z = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, 2.0 * (j + 0.5) / n - 1.0)
                 f2, s2, t2 = direction_to_face(x, y, z)
-                fx = min(max((s2 + 1.0) * 0.5 * n - 0.5, 0.0), n - 1.0)
-                fy = min(max((t2 + 1.0) * 0.5 * n - 0.5, 0.0), n - 1.0)
-                x0 = min(int(fx), max(n - 2, 0))
-                y0 = min(int(fy), max(n - 2, 0))
-                x1 = min(x0 + 1, n - 1)
-                y1 = min(y0 + 1, n - 1)
-                ax = fx - x0
-                ay = fy - y0
+                x0, x1, y0, y1, ax, ay = bilinear_footprint((s2 + 1.0) * 0.5 * n - 0.5,
+                                                            (t2 + 1.0) * 0.5 * n - 0.5, n, n)
                 corners = ((y0, x0, (1 - ax) * (1 - ay)), (y0, x1, ax * (1 - ay)),
                            (y1, x0, (1 - ax) * ay), (y1, x1, ax * ay))
                 for c in range(4):

@@ -162,18 +162,21 @@ def sample_exr_cube(faces, x, y, z):
 
 
 @njit(**NJIT)
-def bilinear_clamped(img, fx, fy, c):
-    """Bilinear lookup of channel c of an (h, w, C) image at texel coordinates (fx, fy), the
-    centre of texel (i, j) at (i, j); clamped to the edge texels."""
-    h, w = img.shape[0], img.shape[1]
+def bilinear_footprint(fx, fy, w, h):
+    """The texels (x0, x1, y0, y1) and fractions (ax, ay) of a bilinear lookup of a w x h image
+    at texel coordinates (fx, fy), the centre of texel (i, j) at (i, j), clamped to the edge."""
     fx = min(max(fx, 0.0), w - 1.0)
     fy = min(max(fy, 0.0), h - 1.0)
     x0 = min(int(fx), max(w - 2, 0))
     y0 = min(int(fy), max(h - 2, 0))
-    x1 = min(x0 + 1, w - 1)
-    y1 = min(y0 + 1, h - 1)
-    ax = fx - x0
-    ay = fy - y0
+    return x0, min(x0 + 1, w - 1), y0, min(y0 + 1, h - 1), fx - x0, fy - y0
+
+
+@njit(**NJIT)
+def bilinear_clamped(img, fx, fy, c):
+    """Bilinear lookup of channel c of an (h, w, C) image at texel coordinates (fx, fy), the
+    centre of texel (i, j) at (i, j); clamped to the edge texels."""
+    x0, x1, y0, y1, ax, ay = bilinear_footprint(fx, fy, img.shape[1], img.shape[0])
     top = img[y0, x0, c] * (1.0 - ax) + img[y0, x1, c] * ax
     bot = img[y1, x0, c] * (1.0 - ax) + img[y1, x1, c] * ax
     return top * (1.0 - ay) + bot * ay
