@@ -41,6 +41,19 @@ def drive(page, steps, out_dir, timeout=300):
         return json.load(f)
 
 
+def assert_clean(report, base, what):
+    """A served page's run went through: no failure, the page's own error (results[1]) null, no
+    page error, no console error or warning, and no request but `base` (and data:/blob: URLs
+    the page made itself)."""
+    assert "failure" not in report, report["failure"]
+    assert report["results"][1] is None, (what, report["results"][1])
+    assert report["pageErrors"] == [], (what, report["pageErrors"])
+    bad = [m for m in report["console"] if m["type"] in ("error", "warning")]
+    assert bad == [], (what, bad)
+    outside = [u for u in report["requests"] if not u.startswith((base, "data:", "blob:"))]
+    assert outside == [], (what, outside)            # nothing but 127.0.0.1
+
+
 def png_pixels(data_url, path):
     """(H, W, 3) uint8 of a PNG data URL (a canvas read back), kept at `path`."""
     import OpenImageIO as oiio

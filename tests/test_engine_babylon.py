@@ -13,7 +13,7 @@ import pytest
 
 from envbake.io import babylon_env
 
-from browser_client import drive, png_pixels, save_png, serve
+from browser_client import assert_clean, drive, png_pixels, save_png, serve
 from clients import node_package
 from conftest import invoke
 from engine_scenes import preview_pixels, sphere_differences, spot_environment
@@ -52,13 +52,7 @@ def renders(tmp_path_factory):
             report = drive(f"{base}index.html?kind={kind}&url={url}",
                            [{"wait": "window.babylonReady === true || !!window.babylonError"},
                             {"eval": "window.babylonError || null"}, {"canvas": "#c"}], str(folder))
-            assert "failure" not in report, report["failure"]
-            assert report["results"][1] is None, report["results"][1]
-            assert report["pageErrors"] == [], report["pageErrors"]
-            bad = [m for m in report["console"] if m["type"] in ("error", "warning")]
-            assert bad == [], (name, bad)
-            outside = [u for u in report["requests"] if not u.startswith((base, "data:", "blob:"))]
-            assert outside == [], outside            # nothing but 127.0.0.1
+            assert_clean(report, base, name)
             pictures[name] = png_pixels(report["results"][2], folder / f"babylon_{name}.png")
     preview, discs = preview_pixels(str(folder / "plain"))
     save_png(preview, folder / "preview.png")

@@ -16,7 +16,7 @@ import pytest
 
 from envbake.io import dds, ktx1
 
-from browser_client import drive, png_pixels, save_png, serve
+from browser_client import assert_clean, drive, png_pixels, save_png, serve
 from clients import node_package
 from conftest import invoke
 from engine_scenes import COLS, preview_pixels, sphere_differences, spheres_glb, spot_environment
@@ -62,13 +62,7 @@ def renders(tmp_path_factory):
                             {"eval": "window.filamentError || null"},
                             {"eval": "JSON.stringify(window.filamentInfo || null)"},
                             {"canvas": "#c"}], str(folder))
-            assert "failure" not in report, report["failure"]
-            assert report["results"][1] is None, report["results"][1]
-            assert report["pageErrors"] == [], report["pageErrors"]
-            bad = [m for m in report["console"] if m["type"] in ("error", "warning")]
-            assert bad == [], (name, bad)                   # no "not an expected format" warning
-            outside = [u for u in report["requests"] if not u.startswith((base, "data:", "blob:"))]
-            assert outside == [], outside
+            assert_clean(report, base, name)        # no "not an expected format" warning
             pictures[name] = png_pixels(report["results"][3], folder / f"filament_{name}.png")
             if name == "target":
                 import json

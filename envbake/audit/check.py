@@ -91,6 +91,7 @@ class BakeFile:
     sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH
     exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
     roughness: Optional[list] = None   # each level's perceptual roughness, as the manifest says
+    frame: Optional[np.ndarray] = None # an engine target's frame F (engine = F @ envbake direction)
 
 
 # --------------------------------------------------------------------------- what the bake holds
@@ -109,6 +110,7 @@ def _manifest_files(folder, source):
         raise InputError(f"{path}: not an envbake manifest ({type(exc).__name__}); give one "
                          "file of the bake instead") from None
     cube = _cube_of_source(sources, source)
+    frame = _target_frame(manifest, path)
     records = [out for out in outputs if isinstance(out, dict) and isinstance(out.get("file"), str)
                and out.get("kind") in MANIFEST_KINDS]
     files = []
@@ -118,7 +120,7 @@ def _manifest_files(folder, source):
                               bool(out.get("multiscatter", False)),
                               _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None,
                               _phong_of(out, path) if kind == "specular" else None,
-                              _roughness_of(out) if kind == "specular" else None))
+                              _roughness_of(out) if kind == "specular" else None, frame))
     if not files:
         raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
     return files
@@ -159,14 +161,18 @@ def _roughness_of(record):
     return None
 
 
-def target_frame(bake):
-    """The engine frame F (engine direction = F @ envbake direction) of a target bake's
-    manifest, or None for envbake's own frame (or a single file)."""
-    try:
-        with open(os.path.join(bake, "manifest.json"), "rb") as f:
-            return np.asarray(json.loads(f.read().decode("utf-8"))["target"]["frame"], float)
-    except (OSError, ValueError, KeyError, TypeError):
+def _target_frame(manifest, path):
+    """The engine frame of a target bake's manifest (its `target` record), or None."""
+    target = manifest.get("target")
+    if target is None:
         return None
+    try:
+        frame = np.asarray(target["frame"], float)
+    except (KeyError, TypeError, ValueError):
+        frame = None
+    if frame is None or frame.shape != (3, 3) or not np.isfinite(frame).all():
+        raise InputError(f"{path}: a target record without a 3 x 3 frame")
+    return frame
 
 
 def _cube_of_source(sources, source):
@@ -341,10 +347,9 @@ def lut_figures(f, table, single):
 
 # --------------------------------------------------------------------------- the check
 
-def _load_in_frame(source, bake, load_options):
-    """The source, turned into a target bake's engine frame when the manifest names one."""
+def _load_in_frame(source, frame, load_options):
+    """The source, turned into a target bake's engine frame (None: envbake's own)."""
     env = load_environment(source, **load_options)
-    frame = target_frame(bake) if os.path.isdir(bake) else None
     if frame is not None:
         env.frame = frame @ env.frame
     return env
@@ -371,7 +376,7 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
             rows = lut_figures(f, table, single)
             conventions = lambda: detection.lut_conventions(f.name, table, single)
         else:
-            ref = ref or Reference(_load_in_frame(source, bake, load_options))
+            ref = ref or Reference(_load_in_frame(source, f.frame, load_options))
             if f.kind == "sh":
                 rows, conventions = sh_figures(f, ref)
             else:

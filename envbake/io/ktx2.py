@@ -90,9 +90,9 @@ def data_format_descriptor(fmt, primaries=1, supercompressed=False):
 
 
 def _layout(dfd):
-    """What of a descriptor fixes the texel layout: colour model, texel block and each sample's
-    bit offset, bit length and channel type (not primaries, transfer, flags, the sample bounds
-    or bytesPlane0, which supercompression sets to 0)."""
+    """What of a descriptor fixes the texel layout: colour model, texel block, bytesPlane0
+    (0 when the levels are supercompressed) and each sample's bit offset, bit length and
+    channel type (not primaries, transfer, flags or the sample bounds)."""
     if len(dfd) < 28:
         return None
     total, block_size = struct.unpack_from("<I", dfd)[0], struct.unpack_from("<H", dfd, 10)[0]
@@ -100,7 +100,7 @@ def _layout(dfd):
     if total != len(dfd) or block_size != 24 + 16 * count or len(dfd) < 4 + block_size:
         return None
     samples = tuple(struct.unpack_from("<I", dfd, 28 + 16 * k)[0] for k in range(count))
-    return dfd[12], dfd[16:20], samples
+    return dfd[12], dfd[16:20], dfd[20], samples
 
 
 def _key_values(pairs):
@@ -213,9 +213,10 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
     if len(data) < index_end or dfd_offset + dfd_length > len(data) or kvd_offset + kvd_length > len(data):
         raise InputError(f"{source}: truncated KTX2 header or index")
     dfd = bytes(data[dfd_offset:dfd_offset + dfd_length])
-    if _layout(dfd) != _layout(data_format_descriptor(fmt)):
+    if _layout(dfd) != _layout(data_format_descriptor(fmt, supercompressed=bool(scheme))):
         raise InputError(f"{source}: its Data Format Descriptor (colour model, texel block, bytes "
-                         f"or samples {_layout(dfd)}) does not describe vkFormat {vk} ({fmt.name})")
+                         f"or samples {_layout(dfd)}) does not describe vkFormat {vk} ({fmt.name})"
+                         + (" with Zstandard supercompression (bytesPlane0 0)" if scheme else ""))
     key_values, pos = {}, kvd_offset
     while pos + 4 <= kvd_offset + kvd_length:
         (length,) = struct.unpack_from("<I", data, pos)

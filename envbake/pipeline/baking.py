@@ -64,11 +64,12 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
             if given:
                 raise UsageError(f"{name} does not go with --target {target}: the target fixes the "
                                  "files the engine reads; bake the rest without --target")
-        return _bake_target(inputs, out_dir, target, size, levels, samples, source_size, clamp,
-                            irradiance_size, bands, window, strength, sanitize, input_space,
-                            output_space, rotate, up, mirror, progress,
-                            cube_format,
-                            supercompress, lobe)
+        return _bake_target(inputs, out_dir, target, size=size, levels=levels, samples=samples,
+                            source_size=source_size, clamp=clamp, irradiance_size=irradiance_size,
+                            bands=bands, window=window, strength=strength, sanitize=sanitize,
+                            input_space=input_space, output_space=output_space, rotate=rotate,
+                            up=up, mirror=mirror, progress=progress, cube_format=cube_format,
+                            supercompress=supercompress, lobe=lobe)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
                          "add --format ktx2")
@@ -176,7 +177,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     return manifest
 
 
-def _bake_target(inputs, out_dir, name, size, levels, samples, source_size, clamp,
+def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, clamp,
                  irradiance_size, bands, window, strength, sanitize, input_space, output_space,
                  rotate, up, mirror, progress, cube_format, supercompress, lobe):
     """bake --target: one environment into the engine's files and manifest.json."""

@@ -5,7 +5,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io import dds, images, ktx1, ktx2, layouts
-from .inputs import ENGINE_CUBES, extension, read_cube_levels, read_raw
+from .inputs import ENGINE_CUBES, extension, read_raw
 
 
 def statistics(arr):
@@ -49,15 +49,16 @@ def inspect_file(path):
                 pass
         return info
     if extension(path) in ENGINE_CUBES:
-        levels, _ = read_cube_levels(path)
+        if extension(path) == ".ktx":
+            k = ktx1.read_ktx1(path)
+            levels = k.levels
+            info.update(format=k.format, key_values=k.key_values)
+        else:
+            levels = ENGINE_CUBES[".env"](path)
+            info.update(format="rgbd png")
         info.update(container=extension(path)[1:], layout="cube", width=levels[0].shape[1],
                     height=levels[0].shape[1], levels=len(levels),
                     level_sizes=[[lv.shape[1]] * 2 for lv in levels])
-        if extension(path) == ".ktx":
-            k = ktx1.read_ktx1(path)
-            info.update(format=k.format, key_values=k.key_values)
-        else:
-            info.update(format="rgbd png")
         info.update(statistics(levels[0]))
         return info
     if "{face}" in path:
