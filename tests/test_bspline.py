@@ -64,3 +64,17 @@ def test_the_impulse_response_is_exact(level, face, j, i):
     assert r.shape == (6, n, n) and r.min() >= 0 and abs(r.sum() - 1) < 1e-9
     got = (r[..., None] * level0).sum((0, 1, 2))
     assert np.allclose(got, levels[level][face, j, i], rtol=1e-5)
+
+
+def test_the_pyramid_commutes_with_the_symmetries_of_the_cube():
+    """Built from a cube read through any of the 48 symmetries, every level is the pyramid of
+    the cube read through that symmetry (borders and corners included): what lets fast
+    filtering fit its taps on 1/48 of the sphere."""
+    from envbake.sphere.symmetry import cube_symmetries, read_through
+    rng = np.random.default_rng(5)
+    level0 = rng.random((6, 16, 16, 3)).astype(np.float32)
+    levels = bspline.pyramid(level0, 5)
+    for s in cube_symmetries()[1::5]:
+        turned = bspline.pyramid(read_through(level0, s), 5)
+        for lv, t in zip(levels, turned):
+            assert np.allclose(read_through(lv, s), t, rtol=1e-5, atol=1e-6)

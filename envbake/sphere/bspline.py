@@ -13,28 +13,65 @@ each texel also weighted by its solid angle omega, normalised:
 
 Texels -1 and n lie on the neighbouring faces: each is the bilinear lookup of the face its
 centre's direction falls on (the padding of sphere/resample.py), so the filter runs across cube
-edges and the pyramid has no seams; a constant map stays that constant at every level.
+edges and the pyramid has no seams; a constant map stays that constant at every level. The four
+corner texels of the padded face, whose centres' directions lie as near to two faces, are the
+mean of those two faces' texels at that cube corner, so that the pyramid commutes with the 48
+symmetries of the cube exactly. omega_ab is the texel's solid angle by a 3 x 3 Gauss-Legendre
+rule of d(omega)/d(area) = (1 + s^2 + t^2)^(-3/2), which a float32 shader computes to 1e-7 (the
+closed form, a difference of arctangents, loses 3 digits to cancellation on small texels).
 
 Everything is linear in the level-0 texels, so each pyramid texel is a fixed weighting of
 them: `impulse_response` computes it exactly, by running the two steps transposed (a coarse
 weight scattered to its 4 x 4 fine texels, a border texel's weight to the four texels of its
 bilinear lookup). A fit of pass 2's taps compares those responses with the GGX lobe.
 """
+import math
+
 import numpy as np
 from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL
-from .geometry import direction_to_face, face_direction, face_rect_solid_angle
+from .geometry import FACE_BASIS, direction_to_face, face_direction
 from .resample import bilinear_footprint
 
 MASK = np.array([1.0, 3.0, 3.0, 1.0]) / 8.0
+# Gauss-Legendre nodes and weights on [0, 1], 3 points
+GAUSS_NODES = np.array([0.5 - 0.5 * np.sqrt(0.6), 0.5, 0.5 + 0.5 * np.sqrt(0.6)])
+GAUSS_WEIGHTS = np.array([5.0, 8.0, 5.0]) / 18.0
+
+
+@njit(**NJIT)
+def texel_solid_angle(x0, y0, h):
+    """The solid angle of the face square [x0, x0 + h] x [y0, y0 + h] by the 3 x 3
+    Gauss-Legendre rule of (1 + s^2 + t^2)^(-3/2) (relative error ~1e-9 at h = 1/8)."""
+    total = 0.0
+    for b in range(3):
+        t = y0 + GAUSS_NODES[b] * h
+        for a in range(3):
+            s = x0 + GAUSS_NODES[a] * h
+            q = 1.0 + s * s + t * t
+            total += GAUSS_WEIGHTS[a] * GAUSS_WEIGHTS[b] / (q * math.sqrt(q))
+    return total * h * h
+
+
+@njit(**NJIT)
+def corner_texel(face, corner_i, corner_j, other, n):
+    """(row, column) on face `other` of its texel at the cube corner nearest to the corner
+    (corner_i, corner_j in {0, n - 1}) of face `face`."""
+    s = 1.0 if corner_i > 0 else -1.0
+    t = 1.0 if corner_j > 0 else -1.0
+    c = FACE_BASIS[face, 0] + s * FACE_BASIS[face, 1] + t * FACE_BASIS[face, 2]
+    sc = c[0] * FACE_BASIS[other, 1, 0] + c[1] * FACE_BASIS[other, 1, 1] + c[2] * FACE_BASIS[other, 1, 2]
+    tc = c[0] * FACE_BASIS[other, 2, 0] + c[1] * FACE_BASIS[other, 2, 1] + c[2] * FACE_BASIS[other, 2, 2]
+    return (n - 1 if tc > 0 else 0), (n - 1 if sc > 0 else 0)
 
 
 @njit(**NJIT)
 def border_taps(n):
     """For each border texel of a padded n x n face (index k in the order faces, rows, columns
     of the (n+2)^2 grid, interior skipped): the 4 (face, row, column) texels and weights of
-    its bilinear lookup. Returns (slot (6, n+2, n+2) -> k or -1, texels (K, 4, 3), weights (K, 4))."""
+    its bilinear lookup (a corner: the two other faces' corner texels, 1/2 each). Returns
+    (slot (6, n+2, n+2) -> k or -1, texels (K, 4, 3), weights (K, 4))."""
     p = n + 2
     slot = np.full((6, p, p), -1, np.int64)
     count = 6 * (p * p - n * n)
@@ -47,6 +84,28 @@ def border_taps(n):
                 i, j = ii - 1, jj - 1
                 if 0 <= i < n and 0 <= j < n:
                     continue
+                slot[face, jj, ii] = k
+                if (i < 0 or i >= n) and (j < 0 or j >= n):
+                    ci, cj = min(max(i, 0), n - 1), min(max(j, 0), n - 1)
+                    c = 0
+                    for other in range(6):
+                        axis = other // 2
+                        if other == face or FACE_BASIS[face, 0, axis] != 0.0:
+                            continue
+                        # the two faces whose axes point along the face's corner
+                        sign = 1.0 if other % 2 == 0 else -1.0
+                        corner = (FACE_BASIS[face, 0, axis] + (1.0 if ci > 0 else -1.0) * FACE_BASIS[face, 1, axis]
+                                  + (1.0 if cj > 0 else -1.0) * FACE_BASIS[face, 2, axis])
+                        if corner * sign <= 0.0:
+                            continue
+                        row, col = corner_texel(face, ci, cj, other, n)
+                        texels[k, c, 0] = other
+                        texels[k, c, 1] = row
+                        texels[k, c, 2] = col
+                        weights[k, c] = 0.5
+                        c += 1
+                    k += 1
+                    continue
                 x, y, z = face_direction(face, 2.0 * (i + 0.5) / n - 1.0, 2.0 * (j + 0.5) / n - 1.0)
                 f2, s2, t2 = direction_to_face(x, y, z)
                 x0, x1, y0, y1, ax, ay = bilinear_footprint((s2 + 1.0) * 0.5 * n - 0.5,
@@ -58,7 +117,6 @@ def border_taps(n):
                     texels[k, c, 1] = corners[c][0]
                     texels[k, c, 2] = corners[c][1]
                     weights[k, c] = corners[c][2]
-                slot[face, jj, ii] = k
                 k += 1
     return slot, texels, weights
 
@@ -76,7 +134,7 @@ def mask_weights(n):
                 for a in range(4):
                     x0 = 2.0 * (2 * i - 1 + a) / n - 1.0
                     y0 = 2.0 * (2 * j - 1 + b) / n - 1.0
-                    w = MASK[a] * MASK[b] * face_rect_solid_angle(x0, y0, x0 + 2.0 / n, y0 + 2.0 / n)
+                    w = MASK[a] * MASK[b] * texel_solid_angle(x0, y0, 2.0 / n)
                     out[j, i, b, a] = w
                     total += w
             for b in range(4):
