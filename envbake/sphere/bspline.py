@@ -25,6 +25,7 @@ them: `impulse_response` computes it exactly, by running the two steps transpose
 weight scattered to its 4 x 4 fine texels, a border texel's weight to the four texels of its
 bilinear lookup). A fit of pass 2's taps compares those responses with the GGX lobe.
 """
+import functools
 import math
 
 import numpy as np
@@ -181,12 +182,16 @@ def _downsample(padded, w):
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def step_tables(n):
+    """(border_taps(n), mask_weights(n)): the same for every map of face n."""
+    return border_taps(n), mask_weights(n)
+
+
 def downsample(faces):
     """One pyramid step: (6, n, n, C) -> (6, n/2, n/2, C)."""
-    n = faces.shape[1]
-    slot, texels, weights = border_taps(n)
-    return _downsample(_pad(np.ascontiguousarray(faces, np.float32), slot, texels, weights),
-                       mask_weights(n))
+    (slot, texels, weights), mask = step_tables(faces.shape[1])
+    return _downsample(_pad(np.ascontiguousarray(faces, np.float32), slot, texels, weights), mask)
 
 
 def pyramid(level0, levels):
