@@ -47,7 +47,7 @@ from .progress import level_progress
 @dds_header_option
 @environment_options
 def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, lobe,
-            phong_exponents, cube_format,
+            phong_exponents, method, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
             lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, supercompress,
@@ -91,7 +91,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
     try:
         envbake.bake(list(inputs), target, format=container, size=size, levels=levels,
                      samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
-                     phong_exponents=phong_exponents,
+                     phong_exponents=phong_exponents, method=method,
                      irradiance_size=irradiance_size, irradiance_method=irradiance_method,
                      bands=bands, window=window, strength=strength, lut_size=lut_size,
                      lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,

@@ -33,6 +33,10 @@ def prefilter_options(f):
         click.option("--phong-exponents", type=exponent_list, default=None, metavar="N0,N1,...",
                      help="With --lobe phong: one exponent per level (default 2^(10 (1 - i/(L-1)) + 1): "
                           "2048, 512, ... 2 at 6 levels)."),
+        click.option("--method", type=click.Choice(["accurate", "fast"]), default="accurate",
+                     show_default=True,
+                     help="fast: the runtime probe filter's CPU twin (what `envbake fastfilter`'s GPU "
+                          "passes compute; --size 256 --levels 6, docs/fastfilter.md)."),
     ]):
         f = opt(f)
     return f
@@ -46,7 +50,7 @@ def prefilter_options(f):
 @dds_header_option
 @environment_options
 def command(inputs, output, size, levels, samples, source_size, clamp, lobe, phong_exponents,
-            format_, bc6h_quality, dds_header, environment):
+            method, format_, bc6h_quality, dds_header, environment):
     """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2
     (--lobe phong: Phong's normalised (r.l)^n, n_i per level).
 
@@ -58,6 +62,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, lobe, pho
       $ envbake prefilter sky.exr -o out/specular.dds
       $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --format rgb9e5
       $ envbake prefilter sky.exr --lobe phong --phong-exponents 1024,256,64,16,4,1
+      $ envbake prefilter sky.exr --method fast -o specular_fast.dds
     """
     import envbake
     from envbake.pipeline.outputs import lattice_for, write_cube
@@ -73,12 +78,13 @@ def command(inputs, output, size, levels, samples, source_size, clamp, lobe, pho
             cubes.append(envbake.prefilter(env, size=size, levels=levels, samples=samples,
                                            source_size=source_size, clamp=clamp, progress=bar,
                                            lattice=lattice_for(target), lobe=lobe,
-                                           phong_exponents=phong_exponents))
+                                           phong_exponents=phong_exponents, method=method))
         finally:
             if bar:
                 bar.close()
     described, _ = chain_description(levels, lobe, phong_exponents, size)
     attributes = {"envbake:version": envbake.__version__, **described,
+                  **({"envbake:method": "fast (runtime probe filter)"} if method == "fast" else {}),
                   **file_attributes(environment)}
     write_cube(target, cubes, format_, dds_header, attributes,
                [{"envbake:source": p} for p in inputs], lattice=lattice_for(target),

@@ -190,12 +190,8 @@ class Tables:
 @functools.lru_cache(maxsize=2)
 def load_tables(size=TABLE_SIZE, levels=TABLE_LEVELS):
     """The shipped tables of a (size, levels) chain (UsageError when there are none)."""
-    name = TABLE_FILE.format(size=size, levels=levels)
-    path = resources.files(__package__).joinpath(name)
-    if not path.is_file():
-        raise UsageError(f"--method fast has taps for a {TABLE_SIZE} face and {TABLE_LEVELS} levels "
-                         f"(not {size} and {levels}): use --size {TABLE_SIZE} --levels {TABLE_LEVELS}, "
-                         f"or --method accurate")
+    check_chain(size, levels)
+    path = resources.files(__package__).joinpath(TABLE_FILE.format(size=size, levels=levels))
     return Tables.from_bytes(path.read_bytes())
 
 
@@ -527,6 +523,33 @@ def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None):
         if progress:
             progress(level, 6, 6)
     return chain
+
+
+def check_chain(size, levels):
+    """UsageError unless the shipped tables cover a (size, levels) chain."""
+    if (size, levels) != (TABLE_SIZE, TABLE_LEVELS):
+        raise UsageError(f"--method fast has taps for a {TABLE_SIZE} face and {TABLE_LEVELS} levels, "
+                         f"not --size {size} --levels {levels}: use --size {TABLE_SIZE} "
+                         f"--levels {TABLE_LEVELS}, or --method accurate")
+
+
+def prefilter_fast(env, size=TABLE_SIZE, levels=None, clamp=None, progress=None, lattice="gl"):
+    """`prefilter --method fast`: the chain of `env` (a sphere.environment.Environment) by the
+    runtime probe filter, as the GPU passes compute it. Level 0 is `env` put on the cube by
+    one bilinear lookup per texel (sphere/resample.py's to_cube at one sample a side; the
+    input is first area-reduced where it is much finer than the cube), not the area-exact
+    level 0 of --method accurate."""
+    from .colour import luminance_weights
+    from .specular import clamped_source, default_levels
+    from ..sphere.resample import to_cube
+    levels = default_levels(size) if levels is None else levels
+    check_chain(size, levels)
+    if lattice != "gl":
+        raise UsageError("--method fast makes the GPU's cube lattice (DDS, KTX2), not OpenEXR's: "
+                         "write .dds or .ktx2, or use --method accurate")
+    weights = luminance_weights(env.colour_space)
+    level0 = to_cube(clamped_source(env, clamp, weights), size, min_samples=1)
+    return fast_chain(level0, weights, levels, progress)
 
 
 # --------------------------------------------------------------------------- what the GPU needs

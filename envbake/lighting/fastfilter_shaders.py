@@ -566,3 +566,11 @@ def vertex_source(language="glsl"):
     head = "#version 300 es\n" if language == "glsl" else "#version 450\n"
     return (head + "void main()\n{\n    vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));\n"
             "    gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);\n}\n")
+
+
+def hlsl_library():
+    """Every pass and the vertex shader in one HLSL file (Shader Model 5), entry points
+    HLSL_ENTRY and envbakeFastVertex."""
+    return ("// envbake fast filter: every pass (HLSL, SM 5); entry points " + ", ".join(HLSL_ENTRY.values())
+            + ", envbakeFastVertex\n" + HLSL_PRELUDE + BODY + "".join(HLSL_MAIN[name] for name in PASSES)
+            + vertex_source("hlsl"))

@@ -555,18 +555,23 @@ def point_tree(dirs, energy, weights, width, near=NEAR_LOBES):
             len(levels) * children + 1)
 
 
-def split_environment(env, size, source_size, clamp=None):
-    """The Split of `env` for a chain of face `size` sampling a residual of `source_size`:
-    one area resampling of the whole environment onto a cube of the larger of the two (and of
-    MOMENT_SIZE), split at source_size into the residual and the hot texels."""
-    weights = luminance_weights(env.colour_space)
+def clamped_source(env, clamp, weights):
+    """`env` as a Source, its luminance (`weights`) clamped to `clamp` when given (--clamp)."""
     pixels = env.pixels
     if clamp is not None:
         if not clamp > 0:
             raise UsageError(f"--clamp {clamp} must be a positive luminance")
         lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
         pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
-    source = Source(env.kind, pixels, env.lattice, env.frame)
+    return Source(env.kind, pixels, env.lattice, env.frame)
+
+
+def split_environment(env, size, source_size, clamp=None):
+    """The Split of `env` for a chain of face `size` sampling a residual of `source_size`:
+    one area resampling of the whole environment onto a cube of the larger of the two (and of
+    MOMENT_SIZE), split at source_size into the residual and the hot texels."""
+    weights = luminance_weights(env.colour_space)
+    source = clamped_source(env, clamp, weights)
     full = to_cube(source, max(size, source_size, MOMENT_SIZE), min_samples=LEVEL0_SAMPLES)
     residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, source_size), weights)
     pyramid = cube_pyramid(residual)

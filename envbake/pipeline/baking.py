@@ -52,11 +52,20 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
-         target=None, supercompress=None):
+         target=None, supercompress=None, method="accurate"):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
     (pipeline/targets.py). cube_format None: rgba16f, or the target's own. Returns the manifest
     as a dict. progress(label, level, done, total)."""
+    if method == "fast":
+        from ..lighting.fastfilter import check_chain
+        if target is not None:
+            raise UsageError(f"--method fast does not go with --target {target}: the engine's roughness "
+                             "mapping is not the one the fast filter's taps hold; use --method accurate")
+        if format == "exr":
+            raise UsageError("--method fast makes the GPU's cube lattice (DDS, KTX2), not OpenEXR's: "
+                             "use --format dds or ktx2, or --method accurate")
+        check_chain(size, default_levels(size) if levels is None else levels)
     if target is not None:
         for name, given in (("--format", format != "dds"), ("--ltc", ltc), ("--multitap", multitap),
                             ("--multiscatter", multiscatter), ("--cloth", cloth),
@@ -109,7 +118,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         callback = (lambda level, done, total, p=path: progress(p, level, done, total)) if progress else None
         specular_cubes.append(prefilter(env, size=size, levels=levels, samples=samples,
                                         source_size=source_size, clamp=clamp, progress=callback,
-                                        lattice=lattice, lobe=lobe, phong_exponents=phong_exponents))
+                                        lattice=lattice, lobe=lobe, phong_exponents=phong_exponents,
+                                        method=method))
         del env
     lut = brdf_lut(size=lut_size, samples=lut_samples, multiscatter=multiscatter, cloth=cloth)
 
@@ -156,9 +166,10 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
              "colour_space": colour_space},
             {"file": "specular" + ext, "kind": "specular", "container": format,
              "pixel_format": pixel_format, "face_size": size, "cubes": len(inputs),
-             "lobe": lobe, "levels": level_records,
-             "samples": samples if samples is not None else DEFAULT_SAMPLES,
-             "source_size": source_sizes if len(source_sizes) > 1 else source_sizes[0],
+             "lobe": lobe, "levels": level_records, "method": method,
+             "samples": None if method == "fast" else samples if samples is not None else DEFAULT_SAMPLES,
+             "source_size": None if method == "fast" else
+             source_sizes if len(source_sizes) > 1 else source_sizes[0],
              "clamp": clamp, "colour_space": colour_space},
             {"file": lut_name, "kind": "brdf_lut", "container": format, "pixel_format": lut_pixel,
              "size": lut_size, "samples": lut_samples if lut_samples is not None else LUT_SAMPLES,

@@ -86,12 +86,25 @@ def irradiance(env=None, size=IRRADIANCE_SIZE, method="sh", window="auto", stren
 
 
 def prefilter(env, size=256, levels=None, samples=None, source_size=None, clamp=None,
-              progress=None, lattice="gl", lobe="ggx", phong_exponents=None, roughness=None):
+              progress=None, lattice="gl", lobe="ggx", phong_exponents=None, roughness=None,
+              method="accurate"):
     """The prefiltered specular mip chain: a list of (6, n, n, 3) on `lattice`, level i of L
     holding GGX at perceptual roughness i/(L-1) (or roughness[i]: an engine's mapping), or
     with lobe='phong' the normalised Phong lobe of phong_exponents[i] (default cmft's
-    phongbrdf mapping, 2^(10 (1 - i/(L-1)) + 1))."""
+    phongbrdf mapping, 2^(10 (1 - i/(L-1)) + 1)). method 'fast': the runtime probe filter's
+    CPU twin (lighting/fastfilter.py; GGX, a 256 face and 6 levels), what its GPU passes make."""
     from ..lighting.specular import prefilter_environment
+    if method == "fast":
+        from ..lighting.fastfilter import prefilter_fast
+        for name, given in (("--samples", samples is not None), ("--source-size", source_size is not None),
+                            (f"--lobe {lobe}", lobe != "ggx"), ("an engine's roughness mapping", roughness is not None)):
+            if given:
+                raise UsageError(f"{name} does not go with --method fast: its fitted taps hold GGX at "
+                                 "roughness i/(L-1); drop it, or use --method accurate")
+        return prefilter_fast(environment(env), size=size, levels=levels, clamp=clamp,
+                              progress=progress, lattice=lattice)
+    if method != "accurate":
+        raise UsageError(f"--method {method!r} is not one of accurate, fast")
     return prefilter_environment(environment(env), size=size, levels=levels, samples=samples,
                                  source_size=source_size, clamp=clamp, progress=progress,
                                  lattice=lattice, lobe=lobe, exponents=phong_exponents,
