@@ -482,13 +482,6 @@ def unpack_cells(cells):
             np.where(live, spread2, 0.0))
 
 
-@functools.lru_cache(maxsize=16)
-def _level_taps(size, levels, level):
-    tables = load_tables(size, levels)
-    k, u, w = tap_vectors(tables, level)
-    return np.ascontiguousarray(k), np.ascontiguousarray(u), np.ascontiguousarray(w)
-
-
 NO_HOT = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
 
 
@@ -497,13 +490,14 @@ def _orbits(n):
     return orbits(n)
 
 
-def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None):
+def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None, tables=None):
     """The chain of a 'gl' cube level0 (6, N, N, 3) by the runtime probe filter: [level0,
     level 1, ..] (6, N >> i, N >> i, 3) float32, what the GPU passes of `envbake fastfilter`
-    compute. weights: the colour space's luminance weights (the hot threshold)."""
+    compute. weights: the colour space's luminance weights (the hot threshold); tables: the
+    shipped ones (load_tables) unless given."""
     from .specular import normalisation, roughness_of_levels
     size = level0.shape[1]
-    load_tables(size, levels)
+    tables = load_tables(size, levels) if tables is None else tables
     level0 = np.ascontiguousarray(level0, np.float32)
     chain = [level0]
     if progress:
@@ -514,7 +508,7 @@ def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None):
     residual, energy, direction, spread2 = hot_split(level0, weights)
     hot_atlas = atlas_of(bspline.pyramid(residual, LAST_ATOM_LEVEL + 1))
     for level, r in enumerate(roughness_of_levels(levels)[1:], start=1):
-        k, u, w = _level_taps(size, levels, level)
+        k, u, w = (np.ascontiguousarray(a) for a in tap_vectors(tables, level))
         hot = level >= HOT_FROM_LEVEL
         atlas, starts = hot_atlas if hot else full
         e, d, s2 = (energy, direction, spread2) if hot else NO_HOT

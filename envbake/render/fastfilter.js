@@ -3,8 +3,10 @@
 // shader source). Needs EXT_color_buffer_float (float render targets).
 //
 //   const filter = new EnvbakeFastFilter(gl, ENVBAKE_FAST_FILTER);   // the data of `envbake fastfilter --format js`
-//   const levels = filter.run(level0);     // level0: a TEXTURE_2D_ARRAY, size x size x 6 (RGBA16F/32F)
-//   // levels[i]: TEXTURE_2D_ARRAY (size >> i)^2 x 6, RGBA32F, level i of the chain (levels[0] = level0)
+//   const levels = filter.run(level0);     // level0: a TEXTURE_2D_ARRAY, size x size x 6 (RGBA16F/32F),
+//                                          // complete for texelFetch (RGBA32F: NEAREST filters)
+//   // levels[i]: TEXTURE_2D_ARRAY (size >> i)^2 x 6, RGBA32F, level i of the chain (levels[0] = level0);
+//   // the same textures on every run (every intermediate target is made once, on the first run)
 //   const texels = filter.read(levels[2], size >> 2);   // Float32Array, face-major, RGBA
 class EnvbakeFastFilter {
   constructor(gl, data) {
@@ -21,6 +23,13 @@ class EnvbakeFastFilter {
     gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, data.tableWidth, data.tableHeight, gl.RGBA_INTEGER, gl.UNSIGNED_INT, data.taps);
     this.nearest(gl.TEXTURE_2D);
     this.taps = taps;
+    this.targets = {};
+  }
+
+  // The texture `key`, made by make() on first use.
+  target(key, make) {
+    if (!(key in this.targets)) this.targets[key] = make();
+    return this.targets[key];
   }
 
   program(fragment) {
@@ -102,18 +111,18 @@ class EnvbakeFastFilter {
   }
 
   // P_1 .. P_7 of a level-0 array texture, then P_2 .. P_7 copied into one atlas.
-  pyramid(level0) {
+  pyramid(level0, name) {
     const gl = this.gl;
     const d = this.data;
     const levels = [level0];
     for (let k = 1; k <= 7; ++k) {
       const n = d.size >> k;
-      const target = this.array(n);
+      const target = this.target(name + k, () => this.array(n));
       for (let face = 0; face < 6; ++face)
         this.draw("pyramid", [[target, face]], n, n, { ebSource: levels[k - 1] }, { ebSourceSize: n * 2, ebFace: face });
       levels.push(target);
     }
-    const atlas = this.array(d.size >> 2, 36);
+    const atlas = this.target(name + "atlas", () => this.array(d.size >> 2, 36));
     gl.bindFramebuffer(gl.READ_FRAMEBUFFER, this.framebuffer);
     for (let k = 2; k <= 7; ++k) {
       const n = d.size >> k;
@@ -138,8 +147,8 @@ class EnvbakeFastFilter {
     while (n > d.hotGrid) {
       block = Math.min(8, n / d.hotGrid);
       const m = n / block;
-      const a = this.array(m);
-      const b = this.array(m);
+      const a = this.target(`reduce${mode}a${m}`, () => this.array(m));
+      const b = this.target(`reduce${mode}b${m}`, () => this.array(m));
       for (let face = 0; face < 6; ++face)
         this.draw("reduce", [[a, face], [b, face]], m, m,
                   first ? { ebSource: level0, ebThresholdTexel: threshold } : { ebReduceA: source[0], ebReduceB: source[1] },
@@ -154,25 +163,25 @@ class EnvbakeFastFilter {
   run(level0) {
     const gl = this.gl;
     const d = this.data;
-    const full = this.pyramid(level0);
+    const full = this.pyramid(level0, "P");
     const cells = d.hotGrid;
     const luminance = this.reduce(level0, 1, null);
-    const threshold = this.plane(1, 1, gl.RGBA32F);
+    const threshold = this.target("threshold", () => this.plane(1, 1, gl.RGBA32F));
     this.draw("threshold", [[threshold, -1]], 1, 1, { ebReduceA: luminance[0] }, { ebCells: cells, ebHotRatio: d.hotRatio });
     const hot = this.reduce(level0, 2, threshold);
-    const packed = this.plane(6 * cells * cells, 1, gl.RGBA32UI);
+    const packed = this.target("hot", () => this.plane(6 * cells * cells, 1, gl.RGBA32UI));
     this.draw("pack", [[packed, -1]], 6 * cells * cells, 1, { ebReduceA: hot[0], ebReduceB: hot[1] },
               { ebCells: cells, ebSpread: d.spread });
-    const residual = this.array(d.size);
+    const residual = this.target("residual", () => this.array(d.size));
     for (let face = 0; face < 6; ++face)
       this.draw("residual", [[residual, face]], d.size, d.size,
                 { ebSource: level0, ebReduceA: hot[0], ebReduceB: hot[1], ebThresholdTexel: threshold },
                 { ebSourceSize: d.size, ebCells: cells, ebFace: face, ebSpread: d.spread, ebLuminance: d.luminance });
-    const rest = this.pyramid(residual);
+    const rest = this.pyramid(residual, "R");
     const out = [level0];
     for (let level = 1; level < d.levels; ++level) {
       const n = d.size >> level;
-      const target = this.array(n);
+      const target = this.target("level" + level, () => this.array(n));
       const withHot = level >= d.hotFrom;
       for (let face = 0; face < 6; ++face)
         this.draw("filter", [[target, face]], n, n, { ebAtlas: withHot ? rest : full, ebTaps: this.taps, ebHot: packed },
