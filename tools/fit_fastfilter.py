@@ -23,6 +23,10 @@ every run.
 
     python tools/fit_fastfilter.py                    # fit every level, write the table file
     python tools/fit_fastfilter.py --check 3          # refit 3 positions a level, compare
+    python tools/fit_fastfilter.py --check 2 --levels 1,3   # ... of levels 1 and 3
+
+BLAS runs on one thread (set below, before numpy loads), so that its sums, and the tables, are
+the same on every machine; the positions are shared between --processes.
 """
 import argparse
 import math
@@ -31,7 +35,10 @@ import os
 import sys
 import time
 
-import numpy as np
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import numpy as np  # noqa: E402
 from numba import njit
 
 from envbake.config import NJIT
@@ -305,11 +312,12 @@ def _fit_one(job):
     return job, _FIT.position(level, col, row, **FIT[level])
 
 
-def fit_tables(positions=None, processes=None, progress=None):
-    """{level: (addresses (P, T), weights (P, T))}: every position of every level, or the
-    first `positions` of each."""
+def fit_tables(positions=None, processes=None, progress=None, levels=None):
+    """{level: (addresses (P, T), weights (P, T))}: every position of every level (or of
+    `levels`), or the first `positions` of each."""
     jobs = []
-    for level in range(1, LEVELS):
+    levels = list(range(1, LEVELS)) if levels is None else levels
+    for level in levels:
         count = len(fastfilter.canonical_positions(SIZE >> level))
         jobs += [(level, p) for p in range(count if positions is None else min(positions, count))]
     jobs.sort(key=lambda j: (-j[0], j[1]))          # wide levels first: their fits take longest
@@ -320,7 +328,7 @@ def fit_tables(positions=None, processes=None, progress=None):
             if progress:
                 progress(done, len(jobs))
     tables = {}
-    for level in range(1, LEVELS):
+    for level in levels:
         rows = sorted(p for (lv, p) in results if lv == level)
         taps = FIT[level]["taps"]
         addresses = np.zeros((len(rows), taps), np.int64)
@@ -338,6 +346,8 @@ def main():
     parser.add_argument("--check", type=int, metavar="COUNT",
                         help="refit the first COUNT positions of each level and compare them with "
                              "the stored table")
+    parser.add_argument("--levels", default=None, metavar="I,J,..",
+                        help="with --check: only these levels (default every level >= 1)")
     parser.add_argument("--processes", type=int, default=None)
     parser.add_argument("--folder", default=FOLDER, help="where the table goes (default: the package)")
     args = parser.parse_args()
@@ -346,7 +356,10 @@ def main():
     def progress(done, total):
         if done % 50 == 0 or done == total:
             print(f"{done}/{total} positions ({time.time() - start:.0f} s)", file=sys.stderr)
-    tables = fit_tables(args.check, args.processes, progress)
+    levels = None if args.levels is None else [int(x) for x in args.levels.split(",")]
+    if levels is not None and (args.check is None or not set(levels) <= set(range(1, LEVELS))):
+        parser.error(f"--levels goes with --check and names levels 1 to {LEVELS - 1}")
+    tables = fit_tables(args.check, args.processes, progress, levels)
     name = fastfilter.TABLE_FILE.format(size=SIZE, levels=LEVELS)
     path = os.path.join(args.folder, name)
     if args.check is not None:
@@ -357,7 +370,8 @@ def main():
             words = fastfilter.encode_taps(addresses, weights)
             count = len(words)
             worst = max(worst, int((stored.taps[level][:count] != words).sum()))
-        print(f"{args.check} positions a level: {worst} words differ from the stored table")
+        print(f"{args.check} positions of levels {','.join(map(str, tables))}: {worst} words differ "
+              f"from the stored table")
         return 0 if worst == 0 else 1
     taps = {level: fastfilter.encode_taps(a, w) for level, (a, w) in tables.items()}
     record = fastfilter.Tables(SIZE, LEVELS, taps, {"measure": FIT, "hot_ratio": fastfilter.HOT_RATIO,
