@@ -66,7 +66,7 @@ def accuracy(inputs):
 def timings(repeats):
     """Whole `envbake prefilter` processes, accurate and fast, 1024 x 512 -> 256: (wall, cpu, rss)."""
     exe = run.envbake_exe()
-    sky = run.make_inputs()["sky1024"]
+    sky = run.make_inputs((1024, 1024))["sky1024"]
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for method in ("accurate", "fast"):

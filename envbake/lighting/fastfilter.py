@@ -287,19 +287,60 @@ def orbits(n):
     return first, texels, folds
 
 
+@njit(**NJIT)
+def symmetry(a0, a1, a2, s0, s1, s2):
+    """The index 0 .. 47 of a fold's symmetry (axes a, signs s): 8 x the axis permutation's
+    index (2 a0 + [a1 > a2]) + the signs' bits."""
+    return 8 * (2 * a0 + (1 if a1 > a2 else 0)) + 4 * (s0 > 0) + 2 * (s1 > 0) + (s2 > 0)
+
+
 @njit(**NJIT_PARALLEL)
-def _filter_level(atlas, starts, size, tap_k, tap_u, tap_w, n, first, texels, folds, hot_e, hot_d,
-                  hot_s2, alpha, norm):
+def address_maps(size):
+    """(48, A) int64: for each symmetry, the tap address (atom_starts' flat space of pyramid
+    levels FIRST_ATOM_LEVEL ..) that each canonical tap address unfolds to, so a texel's tap
+    costs one lookup instead of an unfold and a face search."""
+    total = 0
+    for k in range(FIRST_ATOM_LEVEL, LAST_ATOM_LEVEL + 1):
+        total += 6 * (size >> k) ** 2
+    out = np.empty((48, total), np.int64)
+    for g in prange(48):
+        a0 = g // 16
+        rest = (a0 + 1) % 3, (a0 + 2) % 3
+        high = (g // 8) % 2 == 1
+        a1 = max(rest[0], rest[1]) if high else min(rest[0], rest[1])
+        a2 = 3 - a0 - a1
+        s0 = 1 if g & 4 else -1
+        s1 = 1 if g & 2 else -1
+        s2 = 1 if g & 1 else -1
+        start = 0
+        for k in range(FIRST_ATOM_LEVEL, LAST_ATOM_LEVEL + 1):
+            n = size >> k
+            for local in range(6 * n * n):
+                face = local // (n * n)
+                row = (local // n) % n
+                col = local % n
+                u0, u1, u2 = texel_vector(face, col, row, n)
+                x, y, z = unfold(u0, u1, u2, a0, a1, a2, s0, s1, s2)
+                f, c, r = vector_texel(x, y, z, n)
+                out[g, start + local] = start + (f * n + r) * n + c
+            start += 6 * n * n
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _filter_level(atlas, maps, tap_a, tap_w, n, first, texels, folds, hot_e, hot_d, hot_s2, alpha,
+                  norm):
     """One level of face n: every texel from its taps into `atlas` (the flat pyramid levels
-    FIRST_ATOM_LEVEL.., addresses start[k] + (face n_k + row) n_k + column) plus the hot
-    points (hot_e (M, 3) energies, hot_d (M, 3) directions, hot_s2 (M,) spreads). The texels
-    of one fundamental position (orbits) are done together, so each table row is read once."""
+    FIRST_ATOM_LEVEL.., texel address x 3 channels) through the address map of its fold's
+    symmetry, plus the hot points (hot_e (M, 3) energies, hot_d (M, 3) directions, hot_s2
+    (M,) spreads). The texels of one fundamental position (orbits) are done together, so each
+    table row is read once."""
     out = np.empty((6 * n * n, 3), np.float32)
     taps = tap_w.shape[1]
     for p in prange(first.shape[0] - 1):
         for q in range(first[p], first[p + 1]):
             t = texels[q]
-            a0, a1, a2, s0, s1, s2 = folds[q, 0], folds[q, 1], folds[q, 2], folds[q, 3], folds[q, 4], folds[q, 5]
+            g = symmetry(folds[q, 0], folds[q, 1], folds[q, 2], folds[q, 3], folds[q, 4], folds[q, 5])
             r0 = 0.0
             r1 = 0.0
             r2 = 0.0
@@ -307,10 +348,7 @@ def _filter_level(atlas, starts, size, tap_k, tap_u, tap_w, n, first, texels, fo
                 w = tap_w[p, c]
                 if w == 0.0:
                     continue
-                nk = size >> tap_k[p, c]
-                x, y, z = unfold(tap_u[p, c, 0], tap_u[p, c, 1], tap_u[p, c, 2], a0, a1, a2, s0, s1, s2)
-                f, col, row = vector_texel(x, y, z, nk)
-                at = starts[tap_k[p, c]] + ((f * nk + row) * nk + col) * 3
+                at = 3 * maps[g, tap_a[p, c]]
                 r0 += w * atlas[at]
                 r1 += w * atlas[at + 1]
                 r2 += w * atlas[at + 2]
@@ -331,14 +369,9 @@ def _filter_level(atlas, starts, size, tap_k, tap_u, tap_w, n, first, texels, fo
 
 def atlas_of(levels):
     """The pyramid levels FIRST_ATOM_LEVEL .. LAST_ATOM_LEVEL of `levels` (a bspline.pyramid)
-    as one flat float32 array, and the first index (x 3 channels) of each level."""
-    size = levels[0].shape[1]
-    starts = np.zeros(LAST_ATOM_LEVEL + 1, np.int64)
-    for k, start in atom_starts(size).items():
-        starts[k] = 3 * start
-    flat = np.concatenate([np.ascontiguousarray(levels[k], np.float32).reshape(-1)
+    as one flat float32 array: tap address a's texel at 3 a."""
+    return np.concatenate([np.ascontiguousarray(levels[k], np.float32).reshape(-1)
                            for k in range(FIRST_ATOM_LEVEL, LAST_ATOM_LEVEL + 1)])
-    return flat, starts
 
 
 @functools.lru_cache(maxsize=4)
@@ -490,6 +523,17 @@ def _orbits(n):
     return orbits(n)
 
 
+@functools.lru_cache(maxsize=2)
+def _address_maps(size):
+    return address_maps(size)
+
+
+def level_taps(tables, level):
+    """(addresses (P, T) int64, weights (P, T) float32) of `level`, C-contiguous."""
+    addresses, weights = decode_taps(tables.taps[level])
+    return np.ascontiguousarray(addresses), np.ascontiguousarray(weights)
+
+
 def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None, tables=None):
     """The chain of a 'gl' cube level0 (6, N, N, 3) by the runtime probe filter: [level0,
     level 1, ..] (6, N >> i, N >> i, 3) float32, what the GPU passes of `envbake fastfilter`
@@ -508,12 +552,11 @@ def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None, tables=None)
     residual, energy, direction, spread2 = hot_split(level0, weights)
     hot_atlas = atlas_of(bspline.pyramid(residual, LAST_ATOM_LEVEL + 1))
     for level, r in enumerate(roughness_of_levels(levels)[1:], start=1):
-        k, u, w = (np.ascontiguousarray(a) for a in tap_vectors(tables, level))
         hot = level >= HOT_FROM_LEVEL
-        atlas, starts = hot_atlas if hot else full
         e, d, s2 = (energy, direction, spread2) if hot else NO_HOT
-        chain.append(_filter_level(atlas, starts, size, k, u, w, size >> level, *_orbits(size >> level),
-                                   e, d, s2, r * r, normalisation(r * r)))
+        chain.append(_filter_level(hot_atlas if hot else full, _address_maps(size), *level_taps(tables, level),
+                                   size >> level, *_orbits(size >> level), e, d, s2, r * r,
+                                   normalisation(r * r)))
         if progress:
             progress(level, 6, 6)
     return chain
@@ -530,9 +573,9 @@ def check_chain(size, levels):
 def prefilter_fast(env, size=TABLE_SIZE, levels=None, clamp=None, progress=None, lattice="gl"):
     """`prefilter --method fast`: the chain of `env` (a sphere.environment.Environment) by the
     runtime probe filter, as the GPU passes compute it. Level 0 is `env` put on the cube by
-    one bilinear lookup per texel (sphere/resample.py's to_cube at one sample a side; the
-    input is first area-reduced where it is much finer than the cube), not the area-exact
-    level 0 of --method accurate."""
+    one bilinear lookup at each texel's centre (sphere/resample.py's to_cube, samples=1; the
+    input first reduced 2 x 2 exactly while it has more than two texels a cube texel), not
+    the area average of --method accurate (docs/fastfilter.md has its distance from it)."""
     from .colour import luminance_weights
     from .specular import clamped_source, default_levels
     from ..sphere.resample import to_cube
@@ -542,7 +585,7 @@ def prefilter_fast(env, size=TABLE_SIZE, levels=None, clamp=None, progress=None,
         raise UsageError("--method fast makes the GPU's cube lattice (DDS, KTX2), not OpenEXR's: "
                          "write .dds or .ktx2, or use --method accurate")
     weights = luminance_weights(env.colour_space)
-    level0 = to_cube(clamped_source(env, clamp, weights), size, min_samples=1)
+    level0 = to_cube(clamped_source(env, clamp, weights), size, samples=1)
     return fast_chain(level0, weights, levels, progress)
 
 

@@ -448,14 +448,16 @@ def _source_args(env):
     return CUBE_GL, _EMPTY_LATLONG, pyr, offsets, sizes, _EMPTY_FACES, frame, _texel_angle("cube", "gl", n)
 
 
-def to_cube(env, size, lattice="gl", min_samples=1):
+def to_cube(env, size, lattice="gl", min_samples=1, samples=None):
     """Reproject an environment (latlong or cube, any lattice and frame) to world-frame cube
     faces (6, size, size, 3) on `lattice`. min_samples: sub-samples per texel side at least, so that
     each texel averages the bilinear source over its area even where the output is finer
-    than the source (3: within ~0.05% of the exact average on photographed HDRIs)."""
+    than the source (3: within ~0.05% of the exact average on photographed HDRIs). samples:
+    exactly this many a side instead (1: one bilinear lookup at the texel's centre, after the
+    exact 2 x 2 reductions that bring the source to at most MAX_RATIO texels a texel)."""
     dst_angle = _texel_angle("cube", lattice, size)
     *args, src_angle = _source_args(_reduced(env, dst_angle))
-    k = max(min_samples, _supersampling(src_angle, dst_angle))
+    k = samples if samples is not None else max(min_samples, _supersampling(src_angle, dst_angle))
     dst = CUBE_GL if lattice_code(lattice) == GL else CUBE_EXR
     return np.concatenate([_resample(*args, dst, size, size, k, face, face + 1) for face in range(6)])
 
