@@ -38,6 +38,7 @@ def test_every_level_is_within_two_percent_of_the_definition(chains, name):
     assert [c.shape for c in chain] == [(6, 256 >> i, 256 >> i, 3) for i in range(6)]
     assert all(np.isfinite(c).all() and (c >= 0).all() for c in chain)
     errors = level_errors(path, chain)
+    print(name, "CPU twin against naive.py:", [f"{e:.2%}" for e in errors])
     assert max(errors) <= BOUND, (name, [f"{e:.2%}" for e in errors])
 
 
@@ -49,7 +50,9 @@ def test_level0_is_near_the_area_average(chains, name):
     img = envbake.load_environment(path).pixels.astype(np.float64)
     index = np.random.default_rng(1).choice(6 * 256 * 256, 1000, replace=False)
     reference = naive.area_average(img, 256, index)[0]
-    assert mean_error(chain[0].reshape(-1, 3)[index], reference) <= LEVEL0_BOUND
+    error = mean_error(chain[0].reshape(-1, 3)[index], reference)
+    print(name, f"level 0 against the area average: {error:.2%}")
+    assert error <= LEVEL0_BOUND
 
 
 def test_a_transposed_table_fails(chains):
@@ -57,7 +60,9 @@ def test_a_transposed_table_fails(chains):
     level0 = chain[0]
     weights = np.array([0.2126390059, 0.7151686788, 0.0721923154])
     wrong = fastfilter.fast_chain(level0, weights, tables=transposed(fastfilter.load_tables()))
-    assert max(level_errors(path, wrong)) > 2 * BOUND
+    errors = level_errors(path, wrong)
+    print("transposed table:", [f"{e:.2%}" for e in errors])
+    assert max(errors) > 2 * BOUND
     assert all(np.array_equal(a, b) for a, b in zip(chain, fastfilter.fast_chain(level0, weights)))
 
 

@@ -73,6 +73,7 @@ def test_the_gpu_equals_the_cpu_twin_within_half_float_rounding(gpu, name):
         g, c = levels[name][level].astype(np.float64), cpu[name][level].astype(np.float64)
         floor = 1e-4 * c.mean()
         worst = float((np.abs(g - c) / np.maximum(np.abs(c), floor)).max())
+        print(f"{name} level {level}: |GPU - CPU| at most {worst:.2e} of the CPU's value")
         assert worst <= HALF, (name, level, worst, str(folder / "page.png"))
 
 
@@ -80,9 +81,12 @@ def test_the_gpu_equals_the_cpu_twin_within_half_float_rounding(gpu, name):
 def test_the_gpu_levels_are_within_two_percent_of_the_definition(gpu, name):
     levels, _, paths, folder, _ = gpu
     errors = level_errors(paths[name], levels[name])
+    print(name, "GPU against naive.py:", [f"{e:.2%}" for e in errors])
     assert max(errors) <= BOUND, (name, [f"{e:.2%}" for e in errors], str(folder / "page.png"))
 
 
 def test_the_gpu_with_a_transposed_table_fails(gpu):
     levels, _, paths, folder, _ = gpu
-    assert max(level_errors(paths[WRONG], levels["transposed"])) > 2 * BOUND, folder
+    errors = level_errors(paths[WRONG], levels["transposed"])
+    print("transposed table on the GPU:", [f"{e:.2%}" for e in errors])
+    assert max(errors) > 2 * BOUND, folder
