@@ -20,9 +20,10 @@ from fastfilter_cases import BOUND, input_path, level_errors, transposed
 HERE = os.path.dirname(os.path.abspath(__file__))
 INPUTS = ["sun", "studio", "lobby"]
 WRONG = "studio"              # also run with a transposed table
-# |GPU - CPU| per texel within half-float rounding (2^-11 relative, one half ulp 2^-10) of the
-# CPU twin's value, or of 1e-4 x the level's mean luminance where the texel is darker
-HALF = 2.0 ** -10
+# |GPU - CPU| per texel within half-float rounding (2^-11 relative: half an ulp) of the CPU
+# twin's value, or of 1e-4 x the level's mean where the texel is darker. Measured: <= 7.1e-6
+# (float32 sums in another order).
+HALF = 2.0 ** -11
 
 
 @pytest.fixture(scope="module")
