@@ -374,13 +374,20 @@ def atlas_of(levels):
                            for k in range(FIRST_ATOM_LEVEL, LAST_ATOM_LEVEL + 1)])
 
 
+@njit(**NJIT)
+def _face_solid_angles(n):
+    h = 2.0 / n
+    out = np.empty((n, n))
+    for j in range(n):
+        for i in range(n):
+            out[j, i] = bspline.texel_solid_angle(-1.0 + h * i, -1.0 + h * j, h)
+    return out
+
+
 @functools.lru_cache(maxsize=4)
 def texel_solid_angles(n):
     """(6 n n,) solid angles by bspline.texel_solid_angle, what the GPU's hot passes use."""
-    h = 2.0 / n
-    c = -1.0 + h * np.arange(n)
-    one = np.array([[bspline.texel_solid_angle(x0, y0, h) for x0 in c] for y0 in c])
-    return np.tile(one.reshape(-1), 6)
+    return np.tile(_face_solid_angles(n).reshape(-1), 6)
 
 
 @njit(**NJIT_PARALLEL)
