@@ -1,4 +1,6 @@
 """envbake bake: everything, and manifest.json."""
+import os
+
 import click
 
 from .cmd_prefilter import prefilter_options
@@ -10,8 +12,9 @@ from .progress import level_progress
 
 @click.command("bake")
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
-              help="Output directory (made if missing). Default: <IN's name>/ in the current "
+@click.option("-o", "--output", "out_dir", default=None, type=click.Path(),
+              help="Output directory (made if missing); with --target gltf the .glb or .gltf "
+                   "file. Default: <IN's name>/ (gltf: <IN's name>.glb) in the current "
                    "directory.")
 @click.option("--format", "container", type=click.Choice(["dds", "ktx2", "exr"]), default="dds",
               show_default=True, help="Container of the cube maps and the LUT.")
@@ -37,10 +40,18 @@ from .progress import level_progress
               help="Size of the LTC tables.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
-@click.option("--target", "engine", type=click.Choice(["babylon", "filament", "bevy"]), default=None,
+@click.option("--target", "engine", type=click.Choice(["babylon", "filament", "bevy", "gltf"]),
+              default=None,
               help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
                    "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
-                   "NAME_specular.ktx2), in its frame, roughness mapping and pixel format.")
+                   "NAME_specular.ktx2), in its frame, roughness mapping and pixel format; "
+                   "gltf: -o OUT.glb|.gltf with an EXT_lights_image_based light.")
+@click.option("--into", "into", default=None, type=click.Path(dir_okay=False),
+              help="--target gltf: add the light to a copy of this .glb/.gltf model (its "
+                   "scenes refer to it; nothing else changed).")
+@click.option("--gltf-convention", type=click.Choice(["babylon", "spec"]), default=None,
+              help="--target gltf: write what Babylon.js's loader reads (default), or what "
+                   "EXT_lights_image_based's text says (docs/engines-gltf.md).")
 @click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
               help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
                    "by default).")
@@ -50,8 +61,8 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
             phong_exponents, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, supercompress,
-            dds_header, environment):
+            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, into,
+            gltf_convention, supercompress, dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -63,6 +74,7 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
       $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
       $ envbake bake sky.hdr -o out/sky --format ktx2 --cube-format bc6h
       $ envbake bake sky.hdr -o out/babylon --target babylon
+      $ envbake bake sky.hdr --target gltf --into helmet.glb -o helmet_lit.glb
     """
     import envbake
     from envbake.errors import UsageError
@@ -71,7 +83,9 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
         if len(inputs) != 1:
             raise UsageError(f"{len(inputs)} inputs make cube-map arrays, which have no default "
                              "name: give the directory with -o/--output")
-        target = input_stem(inputs[0])
+        target = input_stem(inputs[0]) + (".glb" if engine == "gltf" else "")
+    if engine != "gltf" and os.path.isfile(target):
+        raise UsageError(f"{target}: is a file; bake writes into a folder (-o DIR)")
     from envbake.lighting.specular import default_levels
     n_levels = default_levels(size) if levels is None else levels
     if engine is not None:
@@ -100,9 +114,10 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
                      sanitize=environment["sanitize"], input_space=environment["input_space"],
                      output_space=environment["output_space"], rotate=environment["rotate"],
                      up=environment["up"], mirror=environment["mirror"],
-                     target=engine, supercompress=supercompress, progress=progress)
+                     target=engine, supercompress=supercompress, into=into,
+                     gltf_convention=gltf_convention, progress=progress)
     finally:
         for bar in bars.values():
             if bar:
                 bar.close()
-    say_written(out_dir, target + "/")
+    say_written(out_dir, target if engine == "gltf" else target + "/")

@@ -26,7 +26,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, UsageError
-from ..io import images, sh_json
+from ..io import gltf, gltf_ibl, images, sh_json
 from ..lighting.colour import luminance_weights
 from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
@@ -40,7 +40,7 @@ from ..pipeline.inputs import (GPU_CONTAINERS, extension, load_environment, read
 
 KINDS = ("specular", "irradiance", "sh", "lut")
 MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut",
-                  "babylon_env": "specular"}
+                  "babylon_env": "specular", "gltf_light": "specular"}
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 # Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
@@ -88,7 +88,8 @@ class BakeFile:
     kind: str
     cube: int = 0        # which cube of an array (or object of an SH array)
     multiscatter: bool = False
-    sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH
+    sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH, or of a
+                                   # glTF light's coefficients
     exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
     roughness: Optional[list] = None   # each level's perceptual roughness, as the manifest says
     frame: Optional[np.ndarray] = None # an engine target's frame F (engine = F @ envbake direction)
@@ -175,6 +176,35 @@ def _target_frame(manifest, path):
     return frame
 
 
+def _gltf_files(path):
+    """The light of a glTF (EXT_lights_image_based) as two files to check, its specular chain
+    and its coefficients, in the frame and mapping its envbake record names (a light envbake
+    did not write: as Babylon.js's loader reads it)."""
+    from ..pipeline import gltf_target, targets
+    doc = gltf.read(path).doc
+    index, light = gltf_ibl.find_light(doc, path)
+    manifest = light.get("extras", {}).get("envbake")
+    name = os.path.basename(path)
+    if isinstance(manifest, dict):
+        frame = _target_frame(manifest, path)
+        outputs = [o for o in manifest.get("outputs", []) if isinstance(o, dict)]
+        records = [o for o in outputs if o.get("kind") == "gltf_light"]
+        roughness = _roughness_of(records[0]) if records else None
+        sh = [o for o in outputs if o.get("kind") == "sh"]
+        window = sh[0].get("window") if sh and isinstance(sh[0].get("window"), dict) else {"kind": "none"}
+    else:                         # another tool's light: what Babylon.js's loader reads
+        frame = np.asarray(targets.TARGETS["gltf"].frame, float)
+        try:
+            roughness = gltf_target.babylon_roughness(int(light["specularImageSize"]),
+                                                      len(light["specularImages"]))
+        except (KeyError, TypeError, ValueError, ZeroDivisionError):
+            raise InputError(f"{path}: light {index} needs specularImageSize and at least two "
+                             "levels of specularImages") from None
+        window = {"kind": "none"}
+    return [BakeFile(path, f"{name} specular", "specular", roughness=roughness, frame=frame),
+            BakeFile(path, f"{name} irradianceCoefficients", "sh", sh=(3, window), frame=frame)]
+
+
 def _cube_of_source(sources, source):
     """The index of `source` among a manifest's sources (by content), 0 when not listed."""
     if len(sources) <= 1 or "{face}" in source:
@@ -216,6 +246,11 @@ def bake_files(bake, source, kind=None):
         return files
     if "{face}" not in bake and not os.path.exists(bake):
         raise InputError(f"{bake}: no such file or folder")
+    if extension(bake) in gltf.EXTENSIONS:
+        files = [f for f in _gltf_files(bake) if kind in (None, f.kind)]
+        if not files:
+            raise InputError(f"{bake}: a glTF light holds a specular chain and SH, not {kind}")
+        return files
     return [BakeFile(bake, os.path.basename(bake) or bake, kind or _guess_kind(bake))]
 
 
@@ -321,16 +356,40 @@ def irradiance_figures(f, levels, lattice, ref, samples):
 SH_CHECK_SIZE = 16
 
 
+def _sh_rows(f):
+    """(bands, radiance or None, irradiance, window) of an SH JSON file or of a glTF light's
+    irradianceCoefficients (E/pi rows in envbake's basis, radiance unknown)."""
+    if extension(f.path) not in gltf.EXTENSIONS:
+        bands, radiance, irradiance, window, _ = sh_json.read(f.path, f.cube)
+        return bands, radiance, irradiance, window
+    from ..pipeline.gltf_target import irradiance_rows
+    index, light = gltf_ibl.find_light(gltf.read(f.path).doc, f.path)
+    convention = light.get("extras", {}).get("envbake", {}).get("target", {}).get("convention",
+                                                                                     "babylon")
+    try:
+        irradiance = irradiance_rows(light["irradianceCoefficients"], convention)
+    except (KeyError, TypeError, ValueError, InputError):
+        raise InputError(f"{f.path}: light {index}'s irradianceCoefficients must be 9 rows of 3 "
+                         "finite numbers") from None
+    return 3, None, irradiance, f.sh[1]
+
+
 def sh_figures(f, ref):
-    """Rows for an SH JSON file, and how to detect its conventions."""
-    bands, radiance, irradiance, window, _ = sh_json.read(f.path, f.cube)
+    """Rows for an SH JSON file (or a glTF light's coefficients), and how to detect its
+    conventions."""
+    bands, radiance, irradiance, window = _sh_rows(f)
     expected = project(ref.env, bands)
     basis = sh_basis(bands, cube_directions(SH_CHECK_SIZE).reshape(-1, 3))
     lobe = (cosine_lobe(bands) / math.pi)[band_of(bands)][:, None]
     rows = []
-    for label, file_rows, ref_rows in (
-            ("radiance", lobe * radiance, lobe * expected),
-            ("irradiance", irradiance, irradiance_coefficients(expected, window))):
+    if radiance is None:             # as the irradiance rows imply, for the basis detection
+        factor = irradiance_coefficients(np.ones_like(irradiance), window)
+        radiance = np.divide(irradiance, factor, out=np.zeros_like(irradiance), where=factor != 0)
+        pairs = []
+    else:
+        pairs = [("radiance", lobe * radiance, lobe * expected)]
+    pairs.append(("irradiance", irradiance, irradiance_coefficients(expected, window)))
+    for label, file_rows, ref_rows in pairs:
         errors = relative_errors(basis @ file_rows, basis @ ref_rows, ref.weights)
         rows.append(LevelFigure(f.name, "sh", None, bands, label, *summarise(errors), basis.shape[0]))
     return rows, lambda: detection.sh_conventions(f.name, radiance, irradiance, expected, window,

@@ -40,25 +40,28 @@ GAMMA = 2.2
 POLYNOMIAL_TERMS = ("x", "y", "z", "xx", "yy", "zz", "yz", "zx", "xy")
 
 
-def rgbd_encode(rgb):
-    """Linear (..., 3) float -> RGBD bytes (..., 4) uint8, as Babylon's toRGBD."""
+def rgbd_encode(rgb, gamma=GAMMA):
+    """Linear (..., 3) float -> RGBD bytes (..., 4) uint8, as Babylon's toRGBD (gamma 1: the
+    rgb bytes linear, RGBD as EXT_lights_image_based's text describes it)."""
     rgb = np.maximum(np.asarray(rgb, np.float64), 0.0)
     m = np.maximum(rgb.max(-1), 1e-7)
     d = np.clip(np.floor(np.maximum(RGBD_MAX / m, 1.0)), 1.0, 255.0)
-    scaled = np.clip(rgb * (d / 255.0)[..., None], 0.0, 1.0) ** (1.0 / GAMMA)
+    scaled = np.clip(rgb * (d / 255.0)[..., None], 0.0, 1.0) ** (1.0 / gamma)
     out = np.empty(rgb.shape[:-1] + (4,), np.uint8)
     out[..., :3] = np.round(scaled * 255.0)
     out[..., 3] = d
     return out
 
 
-def rgbd_decode(rgbd):
+def rgbd_decode(rgbd, gamma=GAMMA):
     """RGBD bytes (..., 4) -> linear (..., 3) float32, as Babylon's fromRGBD."""
     rgbd = np.asarray(rgbd, np.float64) / 255.0
-    return ((rgbd[..., :3] ** GAMMA) / rgbd[..., 3:4]).astype(np.float32)
+    return ((rgbd[..., :3] ** gamma) / rgbd[..., 3:4]).astype(np.float32)
 
 
-def _png(pixels, directory):
+def png_bytes(pixels, directory):
+    """A PNG of (h, w, 4) uint8 RGBD pixels (alpha as data), written by OpenImageIO through a
+    file in `directory`."""
     import OpenImageIO as oiio
     h, w = pixels.shape[:2]
     spec = oiio.ImageSpec(w, h, 4, "uint8")
@@ -89,7 +92,7 @@ def encode_env(levels, polynomial, lod_generation_scale, target=".env file"):
     with tempfile.TemporaryDirectory(prefix="envbake-env-") as directory:
         for level in levels:
             for face in range(6):
-                images.append(_png(rgbd_encode(level[face][::-1]), directory))
+                images.append(png_bytes(rgbd_encode(level[face][::-1]), directory))
     mipmaps, position = [], 0
     for data in images:
         mipmaps.append({"length": len(data), "position": position})
@@ -117,26 +120,55 @@ def decode_env(data, source=".env file"):
     if len(mipmaps) != 6 * size.bit_length():
         raise InputError(f"{source}: {len(mipmaps)} images for a {size} face; Babylon.js reads "
                          f"{6 * size.bit_length()}")
-    import OpenImageIO as oiio
-    config = oiio.ImageSpec()
-    config.attribute("oiio:UnassociatedAlpha", 1)      # RGBD's alpha as stored, not multiplied in
     with tempfile.TemporaryDirectory(prefix="envbake-env-") as directory:
-        path = os.path.join(directory, "face.png")
         for m in range(size.bit_length()):
             n = max(1, size >> m)
             level = np.empty((6, n, n, 3), np.float32)
             for face in range(6):
                 entry = mipmaps[6 * m + face]
-                with open(path, "wb") as f:
-                    f.write(data[base + entry["position"]:base + entry["position"] + entry["length"]])
-                inp = oiio.ImageInput.open(path, config)
-                if inp is None:
-                    raise InputError(f"{source}: level {m} face {face} is not a PNG")
-                pixels = inp.read_image(0, 0, 0, 4, "uint8")
-                inp.close()
-                level[face] = rgbd_decode(pixels.reshape(n, n, 4))[::-1]
+                png = data[base + entry["position"]:base + entry["position"] + entry["length"]]
+                pixels = png_pixels(png, directory, f"{source}: level {m} face {face}", n)
+                level[face] = rgbd_decode(pixels)[::-1]
             levels.append(level)
     return manifest, levels
+
+
+def png_pixels(data, directory, what, size):
+    """(size, size, 4) uint8 of a PNG's bytes, alpha as stored (RGBD's D, not multiplied in);
+    InputError naming `what` when it is not a PNG of that size."""
+    import OpenImageIO as oiio
+    from ..errors import InputError
+    path = os.path.join(directory, "face.png")
+    with open(path, "wb") as f:
+        f.write(data)
+    config = oiio.ImageSpec()
+    config.attribute("oiio:UnassociatedAlpha", 1)
+    inp = oiio.ImageInput.open(path, config)
+    if inp is None:
+        raise InputError(f"{what} is not a PNG")
+    spec = inp.spec()
+    if (spec.width, spec.height, spec.nchannels) != (size, size, 4):
+        inp.close()
+        raise InputError(f"{what} is {spec.width} x {spec.height} with {spec.nchannels} channels; "
+                         f"an RGBD face of this level is {size} x {size} RGBA")
+    pixels = inp.read_image(0, 0, 0, 4, "uint8")
+    inp.close()
+    return pixels.reshape(size, size, 4)
+
+
+# Babylon's SH3ylmBasisConstants (Maths/sphericalPolynomial.ts): envbake's basis with the
+# Condon-Shortley sign on l1-1, l11, l2-1 and l21
+BABYLON_SH_SIGNS = np.array([1, -1, 1, -1, 1, -1, 1, -1, 1], np.float64)[:, None]
+
+
+def babylon_harmonics(rows):
+    """9 SH rows of envbake's basis (SPEC.md) as Babylon's SphericalHarmonics holds them (the
+    same function: the four Condon-Shortley signs moved onto the coefficients); its own
+    inverse."""
+    c = np.asarray(rows, np.float64)[:9]
+    if c.shape != (9, 3):
+        raise UsageError("Babylon.js's spherical harmonics are 3 bands (9 rows)")
+    return c * BABYLON_SH_SIGNS
 
 
 def babylon_polynomial(irradiance):
@@ -148,11 +180,7 @@ def babylon_polynomial(irradiance):
     preScaleForRendering) as sum H_lm Y_lm(n) = E/pi. The polynomial is
     SphericalPolynomial.updateFromHarmonics of H, with Babylon's own constants, so that its
     FromPolynomial gives H back (to their 6 digits)."""
-    c = np.asarray(irradiance, np.float64)[:9]
-    if c.shape != (9, 3):
-        raise UsageError("a Babylon.js .env needs 3 SH bands (9 rows)")
-    sign = np.array([1, -1, 1, -1, 1, -1, 1, -1, 1], np.float64)[:, None]
-    l00, l1_1, l10, l11, l2_2, l2_1, l20, l21, l22 = c * sign
+    l00, l1_1, l10, l11, l2_2, l2_1, l20, l21, l22 = babylon_harmonics(irradiance)
     p = {"x": -1.02333 * l11, "y": -1.02333 * l1_1, "z": 1.02333 * l10,
          "xx": 0.886277 * l00 - 0.247708 * l20 + 0.429043 * l22,
          "yy": 0.886277 * l00 - 0.247708 * l20 - 0.429043 * l22,

@@ -52,11 +52,16 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
-         target=None, supercompress=None):
+         target=None, supercompress=None, into=None, gltf_convention=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
-    (pipeline/targets.py). cube_format None: rgba16f, or the target's own. Returns the manifest
-    as a dict. progress(label, level, done, total)."""
+    (pipeline/targets.py); with target 'gltf' out_dir is the .glb/.gltf written (into a copy
+    of the model `into`, as gltf_convention 'babylon' or 'spec' reads it: gltf_target.py).
+    cube_format None: rgba16f, or the target's own. Returns the manifest as a dict.
+    progress(label, level, done, total)."""
+    if target != "gltf" and (into is not None or gltf_convention is not None):
+        raise UsageError(f"{'--into' if into is not None else '--gltf-convention'} goes with "
+                         "--target gltf")
     if target is not None:
         for name, given in (("--format", format != "dds"), ("--ltc", ltc), ("--multitap", multitap),
                             ("--multiscatter", multiscatter), ("--cloth", cloth),
@@ -69,7 +74,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                             bands=bands, window=window, strength=strength, sanitize=sanitize,
                             input_space=input_space, output_space=output_space, rotate=rotate,
                             up=up, mirror=mirror, progress=progress, cube_format=cube_format,
-                            supercompress=supercompress, lobe=lobe)
+                            supercompress=supercompress, lobe=lobe, into=into,
+                            gltf_convention=gltf_convention)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
                          "add --format ktx2")
@@ -179,11 +185,13 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
 def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, clamp,
                  irradiance_size, bands, window, strength, sanitize, input_space, output_space,
-                 rotate, up, mirror, progress, cube_format, supercompress, lobe):
-    """bake --target: one environment into the engine's files and manifest.json."""
-    from . import targets
+                 rotate, up, mirror, progress, cube_format, supercompress, lobe, into=None,
+                 gltf_convention=None):
+    """bake --target: one environment into the engine's files and manifest.json (gltf: one
+    glTF, the manifest inside its light)."""
+    from . import gltf_target, targets
     from ..io.files import input_stem
-    target = targets.target_for(name)
+    target = targets.target_for(name, gltf_convention)
     if len(inputs) != 1:
         raise UsageError(f"--target {name} bakes one environment, not {len(inputs)}; run one "
                          "bake per input")
@@ -198,13 +206,22 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                          "(the default) or rgba32f (written as RGB32F)")
     if name == "filament" and cube_format == "rgba32f":
         cube_format = "rgb32f"
+    if name == "gltf" and cube_format is not None:
+        raise UsageError(f"--cube-format {cube_format}: a glTF light's faces are RGBD PNGs; "
+                         "leave --cube-format out")
     path = os.fspath(inputs[0])
     stem = input_stem(path)
     levels = targets.levels_for(target, size, levels)
     roughness = targets.roughness_for(target, size, levels)
-    names = targets.file_names(target, stem)
-    refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
-    os.makedirs(out_dir, exist_ok=True)
+    if name == "gltf":
+        gltf_target.check_output(out_dir, target.convention)
+        model = gltf_target.read_model(into)
+        refuse_inputs(gltf_target.output_paths(out_dir, model, levels),
+                      list(inputs) + ([into] if into is not None else []))
+    else:
+        names = targets.file_names(target, stem)
+        refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
+        os.makedirs(out_dir, exist_ok=True)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
                            working_space=output_space, rotate=rotate, up=up, mirror=mirror)
     frame = np.asarray(target.frame, float)
@@ -216,11 +233,14 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                       clamp=clamp, progress=callback, roughness=roughness)
     irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
     del env
-    records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
-                                         c.irradiance, chain[0],
-                                         cube_format, "zstd" if supercompress is None else supercompress)
+    if name == "gltf":
+        records = [gltf_target.record(out_dir, model, chain, target.convention)]
+    else:
+        records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
+                                             c.irradiance, chain[0], cube_format,
+                                             "zstd" if supercompress is None else supercompress)
     for record in records:
-        if record["kind"] in ("specular", "babylon_env"):
+        if record["kind"] in ("specular", "babylon_env", "gltf_light"):
             record["roughness_per_level"] = roughness
             record["alpha_per_level"] = [r * r for r in roughness]
         if record["kind"] == "irradiance":
@@ -228,7 +248,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     colour_space = colour.canonical_name(output_space)
     manifest = {
         "envbake": __version__,
-        "target": {"name": name, "frame": frame.tolist(),
+        "target": {"name": name, **({"convention": target.convention} if target.convention else {}),
+                   "frame": frame.tolist(),
                    "frame_meaning": "engine direction = frame @ envbake world direction",
                    "roughness_mapping": target.mapping, "levels": levels},
         "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror),
@@ -245,6 +266,10 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                                        "irradiance": c.irradiance.tolist()}],
                      "note": "in the engine's frame; carried in the engine's files"}] + records,
     }
+    if name == "gltf":
+        gltf_target.write(out_dir, model, stem, chain, c.irradiance, target.convention,
+                          json.loads(json.dumps(manifest, default=_json_default)))
+        return manifest
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
     return manifest

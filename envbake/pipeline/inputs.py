@@ -10,7 +10,7 @@ import numpy as np
 
 from ..sphere.environment import Environment
 from ..errors import InputError
-from ..io import babylon_env, dds, images, ktx1, ktx2, layouts
+from ..io import babylon_env, dds, gltf_ibl, images, ktx1, ktx2, layouts
 from ..lighting import colour
 from ..sphere.frames import frame_matrix
 from ..sphere.geometry import FACE_SHORT
@@ -25,8 +25,11 @@ def _env_levels(path):
         return babylon_env.decode_env(f.read(), path)[1]
 
 
-# the cube chains of engine targets: Filament's KTX1, Babylon.js's .env
-ENGINE_CUBES = {".ktx": lambda path: ktx1.read_ktx1(path).levels, ".env": _env_levels}
+# the cube chains of engine targets: Filament's KTX1, Babylon.js's .env, a glTF's
+# EXT_lights_image_based light
+ENGINE_CUBES = {".ktx": lambda path: ktx1.read_ktx1(path).levels, ".env": _env_levels,
+                ".glb": lambda path: gltf_ibl.read_light(path)[1],
+                ".gltf": lambda path: gltf_ibl.read_light(path)[1]}
 
 
 def extension(path):

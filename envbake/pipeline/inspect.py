@@ -54,7 +54,7 @@ def inspect_file(path):
             levels = k.levels
             info.update(format=k.format, key_values=k.key_values)
         else:
-            levels = ENGINE_CUBES[".env"](path)
+            levels = ENGINE_CUBES[extension(path)](path)
             info.update(format="rgbd png")
         info.update(container=extension(path)[1:], layout="cube", width=levels[0].shape[1],
                     height=levels[0].shape[1], levels=len(levels),

@@ -14,6 +14,9 @@ and shader expect, so the files render in it as they are. The facts, from each e
     | bevy     | z negated       | r_l = l/(L-1)             | NAME_diffuse.ktx2 (E/pi),   |
     |          | (cube lookups   |                           | NAME_specular.ktx2; rgb9e5  |
     |          | at (x, y, -z))  |                           | + Zstandard                 |
+    | gltf     | z negated       | alpha_l = N^(l/(L-1) - 1),| OUT.glb or OUT.gltf with an |
+    |          | (Babylon's      | level 0 a mirror          | EXT_lights_image_based light|
+    |          | scene)          | (gltf_target.py)          | (gltf_target.py)            |
     +----------+-----------------+---------------------------+-----------------------------+
 
 Babylon.js 9: pbrBlockReflection.fx takes lod = s log2(N alphaG) with alphaG = r^2 + 0.0005
@@ -55,6 +58,7 @@ class Target:
     frame: tuple             # rows of F: engine direction = F @ envbake direction
     mapping: str             # in words, for the manifest
     cube_format: str
+    convention: str = None   # gltf: whose reading of EXT_lights_image_based (gltf_target.py)
 
 
 TARGETS = {
@@ -66,23 +70,41 @@ TARGETS = {
                        "r11g11b10f"),
     "bevy": Target("bevy", ((1, 0, 0), (0, 1, 0), (0, 0, -1)),
                    "linear perceptual roughness, r = l/(L-1) (Bevy's radiance_level)", "rgb9e5"),
+    "gltf": Target("gltf", ((1, 0, 0), (0, 1, 0), (0, 0, -1)),
+                   "Babylon.js's EXT_lights_image_based loader, lodGenerationScale (L-1)/log2 N: "
+                   "alpha = N^(l/(L-1) - 1), level 0 unfiltered", "rgbd png", "babylon"),
 }
+GLTF_SPEC = Target("gltf", ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+                   "EXT_lights_image_based's text: levels even in roughness, r = l/(L-1)",
+                   "rgbd png", "spec")
 
 
-def target_for(name):
+def target_for(name, gltf_convention=None):
     if name not in TARGETS:
         raise UsageError(f"--target {name!r}: use one of {', '.join(TARGETS)}")
-    return TARGETS[name]
+    if gltf_convention is not None and name != "gltf":
+        raise UsageError(f"--gltf-convention goes with --target gltf, not --target {name}")
+    return GLTF_SPEC if name == "gltf" and gltf_convention == "spec" else TARGETS[name]
 
 
 def levels_for(target, size, levels=None):
-    """The chain's level count: Babylon.js reads every level down to 1 x 1."""
+    """The chain's level count: Babylon.js reads every level down to 1 x 1; a glTF light
+    (Babylon's loader) by default every level down to 4 x 4, where alpha = 1 (the level
+    spacing in alpha then near Babylon's own 2^1.25: docs/engines-gltf.md)."""
     if target.name == "babylon":
         full = size.bit_length()
         if levels not in (None, full):
             raise UsageError(f"--levels {levels}: Babylon.js reads all {full} levels of a {size} "
                              "face (down to 1 x 1); leave --levels out")
         return full
+    if target.name == "gltf":
+        if size < 2:
+            raise UsageError(f"--size {size}: a glTF light needs a face of at least 2 texels")
+        levels = max(2, size.bit_length() - 2) if levels is None else levels   # down to 4 x 4
+        if not 2 <= levels <= size.bit_length():
+            raise UsageError(f"--levels {levels}: a glTF light of a {size} face has 2 to "
+                             f"{size.bit_length()} levels (the loader divides by levels - 1)")
+        return levels
     return default_levels(size) if levels is None else levels
 
 
@@ -94,6 +116,9 @@ def roughness_for(target, size, levels):
             alpha = 2.0 ** (level / BABYLON_LOD_SCALE) / size
             out.append(math.sqrt(min(1.0, alpha)))
         return out
+    if target.convention == "babylon":
+        from .gltf_target import babylon_roughness
+        return babylon_roughness(size, levels)
     mapping = "filament" if target.name == "filament" else "envbake"
     return [level_roughness(mapping, level, levels) for level in range(levels)]
 
