@@ -26,9 +26,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BABYLON, LOADERS = "babylonjs-928", "babylonjs-loaders-928"   # .ci/run: npm aliases of 9.28.0
 VALIDATOR = "gltf-validator"                                   # .ci/run installs 2.0.0-dev.3.10
 # mean |difference| over a sphere's inner disc, in 8-bit levels. Measured (docs/engines-gltf.md):
-# the glTF light against Babylon.js's own prefiltering at most 2.5 (gold, roughness 0.8); the
-# same light unflipped 28, as plain RGBD 34, with levels even in roughness 8.9; against
-# envbake's preview at most 8.0, 4.7 over all spheres (Babylon's own prefiltering: 8.1, 4.3).
+# the glTF light against Babylon.js's own prefiltering at most 2.49 (gold, roughness 0.8); the
+# same light unflipped 33.1, as plain RGBD 56.2, with levels even in roughness 11.7; against
+# envbake's preview at most 8.0, 4.4 over all spheres (Babylon's own prefiltering: 8.1, 3.7).
 SAME_ENGINE = 3.0
 PREVIEW_SPHERE, PREVIEW_MEAN = 11.0, 6.0
 BROKEN = 1.5 * SAME_ENGINE

@@ -47,6 +47,9 @@ DEFAULT_TOLERANCE = 3.0          # percent
 # but the area average. envbake's is within ~0.1% of check's; point-splatted hot texels (a
 # grid of 1, 2 or 3 columns of points a texel) measured 0.95% on the forest HDRI.
 LEVEL0_TOLERANCE = 0.5           # percent, at most --tolerance
+# A glTF light's faces are 8-bit RGBD PNGs: Babylon.js's hold 8 bits of L^(1/4.84), which alone
+# puts level 0 at 0.41-0.76% mean on the 18 photographed HDRIs (docs/engines-gltf.md)
+LEVEL0_TOLERANCE_RGBD8 = 1.0     # percent, at most --tolerance
 LUT_REFERENCE_SAMPLES = 8192
 
 
@@ -93,6 +96,7 @@ class BakeFile:
     exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
     roughness: Optional[list] = None   # each level's perceptual roughness, as the manifest says
     frame: Optional[np.ndarray] = None # an engine target's frame F (engine = F @ envbake direction)
+    level0_tolerance: float = LEVEL0_TOLERANCE   # percent (at most --tolerance)
 
 
 # --------------------------------------------------------------------------- what the bake holds
@@ -201,7 +205,8 @@ def _gltf_files(path):
             raise InputError(f"{path}: light {index} needs specularImageSize and at least two "
                              "levels of specularImages") from None
         window = {"kind": "none"}
-    return [BakeFile(path, f"{name} specular", "specular", roughness=roughness, frame=frame),
+    return [BakeFile(path, f"{name} specular", "specular", roughness=roughness, frame=frame,
+                     level0_tolerance=LEVEL0_TOLERANCE_RGBD8),
             BakeFile(path, f"{name} irradianceCoefficients", "sh", sh=(3, window), frame=frame)]
 
 
@@ -444,7 +449,7 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
                 rows = figures(f, levels, lattice, ref, samples)
                 conventions = lambda: detection.cube_conventions(f, levels, lattice, ref, samples)
         for row in rows:
-            row.tolerance = (min(tolerance, LEVEL0_TOLERANCE)
+            row.tolerance = (min(tolerance, f.level0_tolerance)
                              if row.kind == "specular" and row.level == 0 else float(tolerance))
             row.passed = bool(row.mean <= row.tolerance)
         result.figures.extend(rows)

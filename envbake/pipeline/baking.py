@@ -214,7 +214,7 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     levels = targets.levels_for(target, size, levels)
     roughness = targets.roughness_for(target, size, levels)
     if name == "gltf":
-        gltf_target.check_output(out_dir, target.convention)
+        gltf_target.check_output(out_dir)
         model = gltf_target.read_model(into)
         refuse_inputs(gltf_target.output_paths(out_dir, model, levels),
                       list(inputs) + ([into] if into is not None else []))
@@ -234,7 +234,7 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
     del env
     if name == "gltf":
-        records = [gltf_target.record(out_dir, model, chain, target.convention)]
+        records = [gltf_target.record(out_dir, model, chain, target.convention, into)]
     else:
         records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
                                              c.irradiance, chain[0], cube_format,

@@ -38,13 +38,8 @@ from ..errors import InputError, UsageError
 from ..io import gltf, gltf_ibl
 from ..io.babylon_env import babylon_harmonics
 
-CONVENTIONS = ("babylon", "spec")
-
-
-def check_output(out_path, convention):
+def check_output(out_path):
     """The output's container ('.glb' or '.gltf'); UsageError when -o names neither."""
-    if convention not in CONVENTIONS:
-        raise UsageError(f"--gltf-convention {convention!r}: use one of {', '.join(CONVENTIONS)}")
     if os.path.isdir(out_path):
         raise UsageError(f"{out_path}: is a folder; --target gltf writes one file, -o OUT.glb "
                          "or -o OUT.gltf")
@@ -111,13 +106,13 @@ def light_index(model):
     return len(lights) if isinstance(lights, list) else 0
 
 
-def record(out_path, model, chain, convention):
+def record(out_path, model, chain, convention, into=None):
     """The manifest's record of the light."""
     size, levels = chain[0].shape[1], len(chain)
     out = {"file": os.path.basename(out_path), "kind": "gltf_light",
            "container": gltf.container(out_path)[1:], "extension": gltf_ibl.EXTENSION,
            "light": light_index(model), "convention": convention,
-           "into": None if model is None else "a copy of the --into model",
+           "into": None if into is None else os.path.basename(os.fspath(into)),
            "face_size": size, "levels": levels,
            "image_type": ("image/png, Babylon's RGBD of L^(1/2.2), last row first"
                           if convention == "babylon" else "image/png, RGBD rgb/D = L, last row first"),

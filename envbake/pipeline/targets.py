@@ -84,6 +84,8 @@ def target_for(name, gltf_convention=None):
         raise UsageError(f"--target {name!r}: use one of {', '.join(TARGETS)}")
     if gltf_convention is not None and name != "gltf":
         raise UsageError(f"--gltf-convention goes with --target gltf, not --target {name}")
+    if gltf_convention not in (None, "babylon", "spec"):
+        raise UsageError(f"--gltf-convention {gltf_convention!r}: use babylon or spec")
     return GLTF_SPEC if name == "gltf" and gltf_convention == "spec" else TARGETS[name]
 
 
