@@ -32,6 +32,7 @@ PREVIEW_SPHERE, PREVIEW_MEAN = 11.0, 6.0
 def renders(tmp_path_factory):
     folder = tmp_path_factory.mktemp("babylon")
     shutil.copy(os.path.join(HERE, "browser", "babylon_spheres.html"), folder / "index.html")
+    shutil.copy(os.path.join(HERE, "browser", "babylon_grid.js"), folder)
     os.symlink(node_package(BABYLON), folder / "babylon")
     hdr = spot_environment(str(folder / "spot.hdr"))
     bakes = {"target": ("--target", "babylon"), "mirrored": ("--target", "babylon", "--mirror", "x"),

@@ -71,6 +71,7 @@ def bakes(tmp_path_factory):
 def renders(bakes):
     folder = bakes
     shutil.copy(os.path.join(HERE, "browser", "gltf_spheres.html"), folder / "index.html")
+    shutil.copy(os.path.join(HERE, "browser", "babylon_grid.js"), folder)
     os.symlink(node_package(BABYLON), folder / "babylon")
     os.symlink(node_package(LOADERS), folder / "loaders")
     runs = {"own": ["hdr", "spheres.glb", "spot.hdr"], "glb": ["gltf", "lit.glb"],
@@ -78,9 +79,10 @@ def renders(bakes):
             "plain_rgbd": ["gltf", "plain_rgbd.glb"], "even_roughness": ["gltf", "even_roughness.glb"]}
     with serve(folder) as base:
         report = drive(f"{base}index.html?runs={json.dumps(list(runs.values()))}",
-                       [{"wait": "window.babylonReady === true || !!window.babylonError"},
+                       [{"wait": "window.babylonReady === true || !!window.babylonError",
+                         "timeout": 120000 * len(runs)},
                         {"eval": "window.babylonError || null"}, {"eval": "window.pictures"},
-                        {"eval": "window.infos"}], str(folder))
+                        {"eval": "window.infos"}], str(folder), timeout=120 * len(runs) + 180)
         assert_clean(report, base, "gltf_spheres")
     pictures = {name: png_pixels(url, folder / f"gltf_{name}.png")
                 for name, url in zip(runs, report["results"][2])}

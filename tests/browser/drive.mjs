@@ -4,7 +4,8 @@
 // {results: [...], console: [{type, text}], pageErrors: [...], requests: [...]} to OUT_JSON.
 // Steps: {"eval": "js expression"} -> its value; {"canvas": "#id"} -> that canvas as a PNG data
 // URL; {"key": "+"}; {"drag": ["#id", x0, y0, x1, y1]} (canvas pixels);
-// {"screenshot": "path.png"}; {"wait": "js expression"} until truthy.
+// {"screenshot": "path.png"}; {"wait": "js expression"} until truthy (within "timeout" ms,
+// default 120000).
 import fs from "node:fs";
 
 const [moduleUrl, chromium, url, stepsJson, outPath] = process.argv.slice(2);
@@ -29,7 +30,7 @@ try {
     if (step.eval !== undefined) {
       out.results.push(await page.evaluate(step.eval));
     } else if (step.wait !== undefined) {
-      await page.waitForFunction(step.wait, { timeout: 120000, polling: 100 });
+      await page.waitForFunction(step.wait, { timeout: step.timeout || 120000, polling: 100 });
       out.results.push(true);
     } else if (step.canvas !== undefined) {
       out.results.push(await page.evaluate((sel) => document.querySelector(sel).toDataURL("image/png"), step.canvas));
