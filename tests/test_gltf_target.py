@@ -154,16 +154,20 @@ def test_options_the_gltf_target_cannot_honour_are_refused(tmp_path, options, ne
 def test_bad_outputs_and_models_are_refused(tmp_path):
     (tmp_path / "bad.glb").write_bytes(b"glTF" + struct.pack("<II", 3, 20) + b"\0" * 8)
     (tmp_path / "v1.gltf").write_text('{"asset": {"version": "1.0"}}')
+    text = b'{"asset":{"version":"2.0"},"buffers":[{"byteLength":100}]}'
+    (tmp_path / "short.glb").write_bytes(struct.pack("<III", 0x46546C67, 2, 20 + len(text))
+                                         + struct.pack("<II", len(text), 0x4E4F534A) + text)
     (tmp_path / "folder.glb").mkdir()
     for options, needle in ((("-o", tmp_path / "out.png"), "writes OUT.glb"),
                             (("-o", tmp_path / "folder.glb"), "is a folder"),
                             (("--into", tmp_path / "bad.glb", "-o", tmp_path / "o.glb"), "GLB version 3"),
                             (("--into", tmp_path / "v1.gltf", "-o", tmp_path / "o.glb"), "not a glTF 2.0"),
                             (("--into", tmp_path / "none.glb", "-o", tmp_path / "o.glb"), "cannot read"),
+                            (("--into", tmp_path / "short.glb", "-o", tmp_path / "o.glb"), "chunk is missing"),
                             (("--into", SKY, "-o", tmp_path / "o.glb"), "a .glb or .gltf")):
         r = invoke("bake", SKY, "--target", "gltf", "--size", 16, *options)
         assert r.exit_code == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.glb", "folder.glb", "v1.gltf"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.glb", "folder.glb", "short.glb", "v1.gltf"]
     r = invoke("bake", SKY, "--target", "gltf", "--into", tmp_path / "bad.glb", "-o", tmp_path / "bad.glb")
     assert r.exit_code == 2
 

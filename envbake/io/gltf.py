@@ -34,6 +34,7 @@ class Gltf:
     doc: dict                    # the JSON document
     binary: Optional[bytes]      # a GLB's BIN chunk (buffers[0]), None for a .gltf or no chunk
     folder: str                  # where its relative uris point
+    path: str = ""               # the file it was read from
 
 
 def container(path):
@@ -55,7 +56,7 @@ def read(path):
     else:
         text = data
     try:
-        doc = json.loads(text.decode("utf-8"))
+        doc = json.loads(text.decode("utf-8-sig"))
     except (UnicodeDecodeError, ValueError) as exc:
         raise InputError(f"{path}: not a glTF file (its JSON does not parse: {exc}); give a .glb "
                          "or .gltf") from None
@@ -63,7 +64,13 @@ def read(path):
     if not isinstance(version, str) or not version.startswith("2."):
         raise InputError(f"{path}: not a glTF 2.0 file (asset.version {version!r}); give a "
                          "glTF 2.0 .glb or .gltf")
-    return Gltf(doc, binary, os.path.dirname(os.path.abspath(path)))
+    buffers = doc.get("buffers") or [{"uri": ""}]
+    if not isinstance(buffers, list) or not all(isinstance(b, dict) for b in buffers):
+        raise InputError(f"{path}: 'buffers' must be a list of objects")
+    if "uri" not in buffers[0] and len(binary or b"") < buffers[0].get("byteLength", 0):
+        raise InputError(f"{path}: buffer 0 has no uri and the GLB binary chunk is missing or "
+                         "short; give a complete .glb or .gltf")
+    return Gltf(doc, binary, os.path.dirname(os.path.abspath(path)), path)
 
 
 def _glb_chunks(data, path):
