@@ -5,7 +5,7 @@ gold; roughness 0..1) baked with `--into`, as one .glb and as a .gltf with separ
 pictures must match the same model lit by Babylon.js's own prefiltering of the same HDR
 (HDRCubeTexture, prefilterOnLoad) and envbake's CPU preview of the same scene; the same light
 with its faces unflipped, with plain RGBD (no 1/2.2 before it) or with levels even in
-roughness (the extension's text) must not. The files pass the Khronos glTF validator."""
+roughness (the extension's text) must not, and without `intensity` it renders black. The files pass the Khronos glTF validator."""
 import json
 import os
 import shutil
@@ -38,9 +38,10 @@ def light_fields(light):
     return {k: v for k, v in light.items() if k not in ("specularImages", "extras")}
 
 
-def write_variant(model, path, light, levels, codec):
-    """The model lit by `light`'s fields with `levels` written by `codec`."""
-    doc, binary, files = gltf_ibl.add_light(model, path, light_fields(light),
+def write_variant(model, path, light, levels, codec, drop=()):
+    """The model lit by `light`'s fields (but `drop`) with `levels` written by `codec`."""
+    fields = {k: v for k, v in light_fields(light).items() if k not in drop}
+    doc, binary, files = gltf_ibl.add_light(model, path, fields,
                                             gltf_ibl.face_pngs(levels, codec, str(path)))
     gltf.write(str(path), doc, binary, files)
 
@@ -64,6 +65,7 @@ def bakes(tmp_path_factory):
     write_variant(spheres, folder / "plain_rgbd.glb", light, levels, gltf_ibl.FaceCodec(1.0, babylon.gamma))
     linear, _ = read_cube_levels(str(folder / "linear" / "specular.dds"))
     write_variant(spheres, folder / "even_roughness.glb", light, linear, babylon)
+    write_variant(spheres, folder / "no_intensity.glb", light, levels, babylon, drop=("intensity",))
     return folder
 
 
@@ -76,7 +78,8 @@ def renders(bakes):
     os.symlink(node_package(LOADERS), folder / "loaders")
     runs = {"own": ["hdr", "spheres.glb", "spot.hdr"], "glb": ["gltf", "lit.glb"],
             "gltf": ["gltf", "separate/lit.gltf"], "unflipped": ["gltf", "unflipped.glb"],
-            "plain_rgbd": ["gltf", "plain_rgbd.glb"], "even_roughness": ["gltf", "even_roughness.glb"]}
+            "plain_rgbd": ["gltf", "plain_rgbd.glb"], "even_roughness": ["gltf", "even_roughness.glb"],
+            "no_intensity": ["gltf", "no_intensity.glb"]}
     with serve(folder) as base:
         report = drive(f"{base}index.html?runs={json.dumps(list(runs.values()))}",
                        [{"wait": "window.babylonReady === true || !!window.babylonError",
@@ -105,6 +108,11 @@ def test_a_light_babylon_does_not_read_this_way_does_not_pass(renders, name):
     pictures, _, _, discs, folder = renders
     diff = sphere_differences(pictures[name], pictures["own"], discs)
     assert max(diff.values()) > BROKEN, (name, diff, folder)
+
+
+def test_without_intensity_babylon_renders_black(renders):
+    pictures, *_ = renders          # the loader multiplies the SH by light.intensity: NaN
+    assert pictures["no_intensity"].max() == 0
 
 
 def test_babylon_renders_the_gltf_light_like_envbakes_preview(renders):
