@@ -108,6 +108,8 @@ def set_threads(threads):
     """Cap numba's worker threads (before numba is imported: through its environment variable)."""
     if threads is None:
         return
+    from envbake import threads as worker_threads
+    worker_threads.set_count(threads)
     if "numba" in sys.modules:
         import numba
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
@@ -176,9 +178,9 @@ GLOBAL_AFTER = [
 
 def _register():
     from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_ltc, cmd_lut,
-                   cmd_prefilter, cmd_preview, cmd_sh, cmd_view)
+                   cmd_prefilter, cmd_preview, cmd_sh, cmd_view, cmd_warmup)
     for module in (cmd_info, cmd_convert, cmd_sh, cmd_irradiance, cmd_prefilter, cmd_lut, cmd_ltc,
-                   cmd_bake, cmd_preview, cmd_view, cmd_check):
+                   cmd_bake, cmd_preview, cmd_view, cmd_check, cmd_warmup):
         names = {opt for p in module.command.params for opt in p.opts}
         module.command.params.extend(o for o in GLOBAL_AFTER if not names & set(o.opts))
         cli.add_command(module.command)

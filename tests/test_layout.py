@@ -5,7 +5,7 @@ import os
 from conftest import REPO
 
 ROOT = os.path.join(REPO, "envbake")
-FOUNDATION = {"errors", "config", "_version"}
+FOUNDATION = {"errors", "config", "threads", "_version"}
 # what each group may import (besides itself and the foundation modules)
 ALLOWED = {
     "sphere": set(),

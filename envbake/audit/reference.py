@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ..lighting.specular import _direct_at, lobe_width
+from ..lighting.specular import direct_at, lobe_width
 from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_directions, latlong_solid_angles
 from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
 
@@ -103,5 +103,4 @@ def specular(texels, dirs, alpha, exponent=0):
     """P(r) at world directions `dirs` (K, 3) by the direct sum over the source's texels:
     GGX's lobe at alpha, or with exponent n > 0 Phong's (r.l)+^n (SPEC.md, --lobe phong)."""
     src_dirs, energy = texels.points_for(alpha, exponent)
-    return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, energy, alpha,
-                      float(exponent))
+    return direct_at(dirs, src_dirs, energy, alpha, exponent)

@@ -18,10 +18,11 @@ irradiance envbake stores is E/pi, so the stored coefficients are (A_l/pi) w_l L
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from ..config import NJIT, NJIT_PARALLEL, SH_MAX_BANDS
+from ..config import NJIT, SH_MAX_BANDS
 from ..errors import UsageError
+from ..threads import for_rows
 from ..sphere.geometry import (apply_frame, cube_directions, cube_solid_angles, latlong_direction,
                                lattice_code, texel_direction)
 
@@ -75,24 +76,24 @@ def sh_basis(bands, dirs):
     """Y_k for an (..., 3) array of unit directions: (..., bands^2)."""
     K = normalisation(bands)
     flat = np.ascontiguousarray(dirs.reshape(-1, 3), np.float64)
-    return _basis_kernel(bands, K, flat).reshape(dirs.shape[:-1] + (bands * bands,))
+    out = np.empty((flat.shape[0], bands * bands))
+    for_rows(_basis_rows, flat.shape[0], bands, K, flat, out)
+    return out.reshape(dirs.shape[:-1] + (bands * bands,))
 
 
-@njit(**NJIT_PARALLEL)
-def _basis_kernel(bands, K, dirs):
-    out = np.empty((dirs.shape[0], bands * bands))
-    for i in prange(dirs.shape[0]):
+@njit(**NJIT)
+def _basis_rows(row0, row1, bands, K, dirs, out):
+    for i in range(row0, row1):
         sh_eval(bands, K, dirs[i, 0], dirs[i, 1], dirs[i, 2], out[i])
-    return out
 
 
-@njit(**NJIT_PARALLEL)
-def _project_latlong(img, bands, K, frame):
+@njit(**NJIT)
+def _project_latlong_rows(row0, row1, img, bands, K, frame, partial):
+    """Rows row0 .. row1 - 1 of a latlong's sum of L Y_k omega, one (bands^2, 3) per row."""
     h, w = img.shape[0], img.shape[1]
     nk = bands * bands
-    partial = np.zeros((h, nk, 3))
-    for j in prange(h):
-        y_row = np.empty(nk)
+    y_row = np.empty(nk)
+    for j in range(row0, row1):
         t0 = math.pi * j / h
         t1 = math.pi * (j + 1) / h
         omega = (2.0 * math.pi / w) * (math.cos(t0) - math.cos(t1))
@@ -106,18 +107,17 @@ def _project_latlong(img, bands, K, frame):
                 partial[j, k, 0] += img[j, i, 0] * f
                 partial[j, k, 1] += img[j, i, 1] * f
                 partial[j, k, 2] += img[j, i, 2] * f
-    return partial
 
 
-@njit(**NJIT_PARALLEL)
-def _project_cube(faces, lattice, omega, bands, K, frame):
+@njit(**NJIT)
+def _project_cube_rows(row0, row1, faces, lattice, omega, bands, K, frame, partial):
+    """Rows row0 .. row1 - 1 of the 6 n face rows of a cube (face-major), as the latlong's."""
     n = faces.shape[1]
     nk = bands * bands
-    partial = np.zeros((6 * n, nk, 3))
-    for fj in prange(6 * n):
+    y_row = np.empty(nk)
+    for fj in range(row0, row1):
         face = fj // n
         j = fj % n
-        y_row = np.empty(nk)
         for i in range(n):
             x, y, z = texel_direction(lattice, face, i, j, n)
             x, y, z = apply_frame(frame, x, y, z)
@@ -127,7 +127,6 @@ def _project_cube(faces, lattice, omega, bands, K, frame):
                 partial[fj, k, 0] += faces[face, j, i, 0] * f
                 partial[fj, k, 1] += faces[face, j, i, 1] * f
                 partial[fj, k, 2] += faces[face, j, i, 2] * f
-    return partial
 
 
 def _frame_of(env):
@@ -148,12 +147,15 @@ def project(env, bands=3):
     K = normalisation(bands)
     img = np.ascontiguousarray(env.pixels, np.float32)
     frame = _frame_of(env)
+    rows = 6 * img.shape[1] if env.kind == "cube" else img.shape[0]
+    partial = np.zeros((rows, bands * bands, 3))
     if env.kind == "cube":
         lattice = getattr(env, "lattice", "gl")
-        partial = _project_cube(img, lattice_code(lattice), cube_solid_angles(img.shape[1], lattice),
-                                bands, K, frame)
+        omega = np.ascontiguousarray(cube_solid_angles(img.shape[1], lattice), np.float64)
+        for_rows(_project_cube_rows, rows, img, lattice_code(lattice), omega, bands, K, frame,
+                 partial)
     else:
-        partial = _project_latlong(img, bands, K, frame)
+        for_rows(_project_latlong_rows, rows, img, bands, K, frame, partial)
     # rows summed here, in a fixed order, so the result does not depend on the thread count
     return partial.sum(axis=0)
 
@@ -255,13 +257,11 @@ def evaluate_cube(coefficients, size, lattice="gl"):
 
 # --------------------------------------------------------------------------- exact irradiance
 
-@njit(**NJIT_PARALLEL)
-def _cosine_convolve(out_dirs, src_dirs, src_energy):
-    """E/pi at each out_dirs[i] = (1/pi) sum_j L_j omega_j max(0, n . w_j)."""
-    m = out_dirs.shape[0]
-    out = np.empty((m, 3), np.float32)
+@njit(**NJIT)
+def _cosine_rows(row0, row1, out_dirs, src_dirs, src_energy, out):
+    """E/pi at out_dirs[row0:row1] = (1/pi) sum_j L_j omega_j max(0, n . w_j)."""
     inv_pi = 1.0 / math.pi
-    for i in prange(m):
+    for i in range(row0, row1):
         nx, ny, nz = out_dirs[i, 0], out_dirs[i, 1], out_dirs[i, 2]
         a0 = 0.0
         a1 = 0.0
@@ -275,7 +275,6 @@ def _cosine_convolve(out_dirs, src_dirs, src_energy):
         out[i, 0] = a0 * inv_pi
         out[i, 1] = a1 * inv_pi
         out[i, 2] = a2 * inv_pi
-    return out
 
 
 def exact_irradiance(env, size, lattice="gl", source_size=64):
@@ -307,5 +306,8 @@ def irradiance_at(env, dirs, source_size=64):
         omega = np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1)
     src_dirs = src_dirs @ _frame_of(env).T
     energy = img.reshape(-1, 3).astype(np.float64) * omega[:, None]
-    return _cosine_convolve(np.ascontiguousarray(dirs, np.float64), np.ascontiguousarray(src_dirs),
-                            energy)
+    dirs = np.ascontiguousarray(dirs, np.float64)
+    out = np.empty((dirs.shape[0], 3), np.float32)
+    for_rows(_cosine_rows, dirs.shape[0], dirs, np.ascontiguousarray(src_dirs, np.float64),
+             np.ascontiguousarray(energy, np.float64), out)
+    return out

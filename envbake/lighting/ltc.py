@@ -40,10 +40,11 @@ table 2 = (magnitude, Fresnel term, 0, the horizon-clipped sphere form factor).
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from ..config import NJIT, NJIT_PARALLEL
+from ..config import NJIT
 from ..errors import UsageError
+from ..threads import for_rows
 from ..sphere.sampling import sample_ggx_visible_normal
 from .brdf import d_ggx, smith_lambda
 
@@ -323,29 +324,26 @@ def _fit_texel(size, a, t, start, isotropic, averages, samples, iterations):
     return params, ltc_matrix(frame, m11, m22, m13)
 
 
-@njit(**NJIT_PARALLEL)
-def _fit_columns(size, first, averages, samples, iterations):
-    """Every column from its row 0 (fitted before, `first`), row after row, each texel
-    started from the one above; columns are independent, so threads do not change a bit."""
-    matrices = np.zeros((size, size, 3, 3))
-    for a in prange(size):
+@njit(**NJIT)
+def _fit_columns(col0, col1, size, first, averages, samples, iterations, matrices):
+    """Columns col0 .. col1 - 1, each from its row 0 (fitted before, `first`), row after row,
+    each texel started from the one above; columns are independent, so threads do not change
+    a bit."""
+    for a in range(col0, col1):
         params = first[a, 0].copy()
         matrices[a, 0] = first[a, 1:4]
         for t in range(1, size):
             params, M = _fit_texel(size, a, t, params, False, averages, samples, iterations)
             matrices[a, t] = M
-    return matrices
 
 
-@njit(**NJIT_PARALLEL)
-def _averages(size, disc_u1, disc_u2):
-    out = np.empty((size, size, 4))
-    for a in prange(size):
+@njit(**NJIT)
+def _averages(col0, col1, size, disc_u1, disc_u2, out):
+    for a in range(col0, col1):
         for t in range(size):
             alpha, vx, vz = _texel(size, a, t)
             out[a, t, 0], out[a, t, 1], out[a, t, 2], out[a, t, 3] = lobe_averages(
                 vx, vz, alpha, disc_u1, disc_u2)
-    return out
 
 
 def _disc(count):
@@ -357,14 +355,17 @@ def _disc(count):
 def fit_matrices(size=DEFAULT_SIZE, samples=FIT_SAMPLES, iterations=NM_ITERATIONS):
     """(matrices (size, size, 3, 3) indexed [a, t], averages (size, size, 4)): the fitted M
     of every texel and its magnitude, Fresnel term and average direction."""
-    averages = _averages(size, *_disc(AVERAGE_SAMPLES))
+    averages = np.empty((size, size, 4))
+    for_rows(_averages, size, size, *_disc(AVERAGE_SAMPLES), averages)
     first = np.zeros((size, 4, 3))          # per column: params, then the 3 rows of M
     params = np.array([1.0, 1.0, 0.0])
     for a in range(size - 1, -1, -1):       # row 0 from the roughest column down (isotropic)
         params, M = _fit_texel(size, a, 0, params, True, averages, samples, iterations)
         first[a, 0] = params
         first[a, 1:4] = M
-    return _fit_columns(size, first, averages, samples, iterations), averages
+    matrices = np.zeros((size, size, 3, 3))
+    for_rows(_fit_columns, size, size, first, averages, samples, iterations, matrices)
+    return matrices, averages
 
 
 # --------------------------------------------------------------------------- sphere table

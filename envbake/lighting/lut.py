@@ -20,11 +20,12 @@ The multiscatter layout stores R = bias, G = scale + bias (Fdez-Aguera 2019). Th
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .brdf import d_charlie, fresnel_schlick_weight, smith_correlated_term, v_neubelt
-from ..config import LUT_SAMPLES, NJIT, NJIT_FAST, NJIT_PARALLEL
+from ..config import LUT_SAMPLES, NJIT, NJIT_FAST
 from ..errors import UsageError
+from ..threads import for_rows
 from ..sphere.sampling import fibonacci_lattice, hammersley, sample_uniform_hemisphere, smith_g1_ggx
 
 
@@ -100,27 +101,31 @@ def dfg_charlie(NoV, alpha, samples):
     return r * 4.0 * 2.0 * math.pi / samples
 
 
-@njit(**NJIT_PARALLEL)
-def _lut_kernel(size, disc, samples, multiscatter, cloth, row0, row1):
-    """Rows row0 .. row1 - 1 of the LUT."""
-    channels = 3 if cloth else 2
-    out = np.empty((row1 - row0, size, channels), np.float32)
-    for k in prange(row1 - row0):
-        r = row0 + k
+@njit(**NJIT)
+def _lut_rows(row0, row1, size, disc, multiscatter, out):
+    """Rows row0 .. row1 - 1 of the LUT's (scale, bias), or the multiscatter layout."""
+    for r in range(row0, row1):
         roughness = (r + 0.5) / size
         alpha = roughness * roughness
         for c in range(size):
             NoV = (c + 0.5) / size
             scale, bias = dfg(NoV, alpha, disc)
             if multiscatter:
-                out[k, c, 0] = bias
-                out[k, c, 1] = scale + bias
+                out[r, c, 0] = bias
+                out[r, c, 1] = scale + bias
             else:
-                out[k, c, 0] = scale
-                out[k, c, 1] = bias
-            if cloth:
-                out[k, c, 2] = dfg_charlie(NoV, alpha, samples)
-    return out
+                out[r, c, 0] = scale
+                out[r, c, 1] = bias
+
+
+@njit(**NJIT)
+def _charlie_rows(row0, row1, size, samples, out):
+    """Rows row0 .. row1 - 1 of the LUT's cloth channel (2)."""
+    for r in range(row0, row1):
+        roughness = (r + 0.5) / size
+        alpha = roughness * roughness
+        for c in range(size):
+            out[r, c, 2] = dfg_charlie((c + 0.5) / size, alpha, samples)
 
 
 def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
@@ -131,10 +136,11 @@ def brdf_lut(size=128, samples=None, multiscatter=False, cloth=False):
     if not 1 <= samples <= 1 << 20:
         raise UsageError(f"--samples {samples} is out of range 1..1048576")
     disc = half_disc_points(samples)
-    # in blocks of rows of about 2^22 samples each, so that an interrupt gets a turn
-    rows = max(1, min(size, (1 << 22) // max(1, size * samples)))
-    return np.concatenate([_lut_kernel(size, disc, samples, bool(multiscatter), bool(cloth), r,
-                                       min(size, r + rows)) for r in range(0, size, rows)])
+    out = np.empty((size, size, 3 if cloth else 2), np.float32)
+    for_rows(_lut_rows, size, size, disc, bool(multiscatter), out)
+    if cloth:
+        for_rows(_charlie_rows, size, size, samples, out)
+    return out
 
 
 def multiscatter_layout(lut):

@@ -57,13 +57,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .brdf import d_ggx
 from .colour import luminance_weights
 from .roughness import CMFT_GLOSS_BIAS, CMFT_GLOSS_SCALE, level_roughness
-from ..config import MAX_SIZE, NJIT, NJIT_FAST, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
+from ..config import MAX_SIZE, NJIT, NJIT_FAST, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
+from ..threads import for_rows
 from ..sphere.geometry import (cube_directions, cube_solid_angles, directions_to_face,
                                lattice_code, texel_direction, texel_directions)
 from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
@@ -358,20 +359,18 @@ def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stac
     return h0, h1, h2
 
 
-@njit(**NJIT_PARALLEL)
-def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
-                     n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha,
-                     exponent):
-    nf = face1 - face0
-    out = np.empty((nf, n, n, 3), np.float32)
+@njit(**NJIT)
+def _prefilter_rows(row0, row1, n, lattice, face, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
+                    n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha,
+                    exponent, out):
+    """Rows row0 .. row1 - 1 of face `face` (n x n) of a sampled level into out (n, n, 3):
+    the filtered samples of the residual plus the hot points' part."""
     nsamples = s_dirs.shape[0]
     wsum = 0.0
     for k in range(nsamples):
         wsum += s_nol[k]
-    for fj in prange(nf * n):
-        face = face0 + fj // n
-        j = fj % n
-        stack = np.empty(stack_size, np.int64)
+    stack = np.empty(stack_size, np.int64)
+    for j in range(row0, row1):
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
             t, b = tangent_frame(rx, ry, rz)
@@ -388,24 +387,30 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
                 a2 += cb * s_nol[k]
             h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
                                  stack, alpha, exponent)
-            out[fj // n, j, i, 0] = a0 / wsum + h0
-            out[fj // n, j, i, 1] = a1 / wsum + h1
-            out[fj // n, j, i, 2] = a2 / wsum + h2
-    return out
+            out[j, i, 0] = a0 / wsum + h0
+            out[j, i, 1] = a1 / wsum + h1
+            out[j, i, 2] = a2 / wsum + h2
 
 
-@njit(**NJIT_PARALLEL)
-def _direct_at(dirs, src_dirs, src_energy, alpha, exponent=0.0):
-    """P(r) at each of `dirs` (K, 3) summed over source points (src_dirs (3, N)): sum L_j
-    omega_j w_j / sum omega_j w_j with w_j = D(h_j)(r.w_j)+ (src_energy rows: L omega,
-    omega)."""
-    out = np.empty((dirs.shape[0], 3))
-    for k in prange(dirs.shape[0]):
+@njit(**NJIT)
+def _direct_rows(row0, row1, dirs, src_dirs, src_energy, alpha, exponent, out):
+    """P(r) at dirs[row0:row1] (K, 3) into out (K, 3), summed over source points (src_dirs
+    (3, N)): sum L_j omega_j w_j / sum omega_j w_j with w_j = D(h_j)(r.w_j)+ (src_energy rows:
+    L omega, omega)."""
+    for k in range(row0, row1):
         a0, a1, a2, wsum = lobe_sum(dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy,
                                     alpha, exponent)
         out[k, 0] = a0 / wsum
         out[k, 1] = a1 / wsum
         out[k, 2] = a2 / wsum
+
+
+def direct_at(dirs, src_dirs, src_energy, alpha, exponent=0.0):
+    """_direct_rows at every one of `dirs` (K, 3): (K, 3) float64."""
+    dirs = np.ascontiguousarray(dirs, np.float64)
+    out = np.empty((dirs.shape[0], 3))
+    for_rows(_direct_rows, dirs.shape[0], dirs, src_dirs, src_energy, float(alpha),
+             float(exponent), out)
     return out
 
 
@@ -603,11 +608,13 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
     for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
         if direct:
             dirs = texel_directions(np.arange(face * n * n, (face + 1) * n * n), n, lattice)
-            faces.append(_direct_at(dirs, src_dirs, src, alpha, float(exponent)).astype(np.float32)
+            faces.append(direct_at(dirs, src_dirs, src, alpha, exponent).astype(np.float32)
                          .reshape(1, n, n, 3))
         else:
-            faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
-                                          *tree, alpha, float(exponent)))
+            out = np.empty((1, n, n, 3), np.float32)
+            for_rows(_prefilter_rows, n, n, code, face, s_dirs, s_nol, s_lod, *pyr, *tree,
+                     float(alpha), float(exponent), out[0])
+            faces.append(out)
         if progress:
             progress(level, face + 1, 6)
     return np.concatenate(faces)

@@ -22,6 +22,8 @@ from ..lighting.phong import phong_polygon, phong_shade  # noqa: F401 - the publ
 def set_threads(threads):
     """Cap the worker threads of envbake's kernels (numba); results do not depend on it."""
     import numba
+    from .. import threads as worker_threads
+    worker_threads.set_count(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
 
 
