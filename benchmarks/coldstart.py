@@ -112,10 +112,13 @@ def commands(tmp):
             ("lut 128", ["lut", "-o", os.path.join(tmp, "lut.dds")])]
 
 
-def measure(python, repeat, tmp):
-    """{command: {"cold": [(wall, cpu, report)], "warm": [...]}} and the warmup's runs."""
+def measure(python, repeat, tmp, only=None, warmup=True):
+    """{command: {"cold": [(wall, cpu, report)], "warm": [...]}}, the warmup's runs and the
+    commands' after it; `only`: the commands whose label starts with one of these words."""
     results = {}
-    for label, args in commands(tmp):
+    chosen = [(label, args) for label, args in commands(tmp)
+              if not only or label.split()[0] in only]
+    for label, args in chosen:
         cold, warm = [], []
         for _ in range(repeat):
             cache = tempfile.mkdtemp(prefix="numba-cache-", dir=tmp)
@@ -124,11 +127,11 @@ def measure(python, repeat, tmp):
             shutil.rmtree(cache, ignore_errors=True)
         results[label] = {"cold": cold, "warm": warm}
     warmups, after = [], {}
-    if has_warmup(python):
+    if warmup and has_warmup(python):
         for _ in range(repeat):
             cache = tempfile.mkdtemp(prefix="numba-cache-", dir=tmp)
             warmups.append(run(python, ["warmup"], cache, tmp))
-            for label, args in commands(tmp):
+            for label, args in chosen:
                 after.setdefault(label, []).append(run(python, args, cache, tmp))
             shutil.rmtree(cache, ignore_errors=True)
     return results, warmups, after
@@ -211,6 +214,9 @@ def main(argv=None, python=None, output=None, lines=None):
     ap.add_argument("--repeat", type=int, default=3, help="cold runs per command (default 3)")
     ap.add_argument("--baseline", default=None,
                     help="another interpreter whose envbake runs the same commands beside ours")
+    ap.add_argument("--commands", default=None,
+                    help="comma-separated first words of the commands to run (default: all)")
+    ap.add_argument("--no-warmup", action="store_true", help="skip the runs after envbake warmup")
     ap.add_argument("--output", default=output or os.path.join(HERE, "coldstart_results.md"))
     args = ap.parse_args(argv)
     python = python or sys.executable
@@ -231,7 +237,8 @@ def main(argv=None, python=None, output=None, lines=None):
     with tempfile.TemporaryDirectory(prefix="envbake-coldstart-") as tmp:
         runs = [("ours", python)] + ([("baseline", args.baseline)] if args.baseline else [])
         for label, exe in runs:
-            report(label, exe, *measure(exe, args.repeat, tmp), out)
+            only = args.commands.split(",") if args.commands else None
+            report(label, exe, *measure(exe, args.repeat, tmp, only, not args.no_warmup), out)
     with open(args.output, "w") as f:
         f.write("\n".join(text) + "\n")
     if lines is not None:

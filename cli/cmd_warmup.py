@@ -29,7 +29,7 @@ JOBS = {
     "cube_exr": (("cube",), ["convert", "{dir}/ll.exr", "-o", "{dir}/cube.exr", "--layout",
                              "cube", "--size", "8"]),
     "bake": (("cube_exr", "sh", "lut"), ["bake", "{dir}/ll.exr", "-o", "{dir}/bake", "--size",
-                                         "128", "--levels", "6", "--source-size", "128"]),
+                                         "128", "--source-size", "128"]),
     "preview": (("bake",), ["preview", "{dir}/bake", "-o", "{dir}/preview.png", "--width", "96"]),
     "check": (("bake",), ["check", "{dir}/bake", "-s", "{dir}/ll.exr"]),
     "bake_cube": (("bake",), ["bake", "{dir}/cube.dds", "-o", "{dir}/bake_cube", "--size", "8"]),
@@ -49,8 +49,8 @@ JOBS = {
                                 "latlong"]),
     "view": (("preview",), ["view", "{dir}/bake", "-o", "{dir}/view.html", "--size", "16"]),
     "info": (("bake",), ["info", "{dir}/bake/specular.dds", "{dir}/cube.exr"]),
-    "area": (("ltc",), ["preview", "{dir}/ltc.dds", "-o", "{dir}/area.png", "--width", "96"]),
-    "methods": (("preview",), ["preview", "{dir}/bake", "--compare-methods", "-o",
+    "area": ((), ["preview", "{dir}/tables.dds", "-o", "{dir}/area.png", "--width", "96"]),
+    "methods": (("preview",), ["preview", "{dir}/ll.exr", "--compare-methods", "-o",
                                "{dir}/methods.png", "--width", "96"]),
     "api": (("area",), "api_kernels"),     # the Python API's own (api_kernels below)
 }
@@ -113,12 +113,17 @@ def _schedule(pool, folder):
 
 
 def _tiny_inputs(folder):
-    """ll.exr: a 32 x 16 float latlong with a bright texel (a sun for the hot-point split)."""
+    """ll.exr: a 32 x 16 float latlong with a bright texel (a sun for the hot-point split);
+    tables_1.dds, tables_2.dds: 4 x 4 LTC tables of the identity (the area light's kernels
+    need tables, not a 20 s fit)."""
     import numpy as np
     from envbake.io.images import write_image
+    from envbake.pipeline.outputs import write_ltc
     ll = np.full((16, 32, 3), 0.5, np.float32)
     ll[4, 8] = 1000.0
     write_image(os.path.join(folder, "ll.exr"), ll, "float")
+    identity = np.tile(np.array([1.0, 0.0, 0.0, 1.0], np.float32), (4, 4, 1))
+    write_ltc(os.path.join(folder, "tables.dds"), (identity, identity))
 
 
 def api_kernels(folder):
@@ -129,7 +134,7 @@ def api_kernels(folder):
     envbake.polygon_irradiance([0.0, 0.0, 1.0], quad)
     envbake.phong_polygon(quad, [0.0, 0.0, 1.0], 8.0, normal=[0.0, 0.0, 1.0])
     envbake.phong_shade([0.0, 0.0, 1.0], [0.0, 0.6, 0.8], 8.0, quad)
-    envbake.ltc_shade(read_ltc_tables(os.path.join(folder, "ltc.dds")), [0.0, 0.0, 1.0],
+    envbake.ltc_shade(read_ltc_tables(os.path.join(folder, "tables.dds")), [0.0, 0.0, 1.0],
                       [0.0, 0.6, 0.8], 0.5, quad)
 
 

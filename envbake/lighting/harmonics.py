@@ -44,7 +44,8 @@ def normalisation(bands):
 
 @njit(**NJIT)
 def sh_eval(bands, K, x, y, z, out):
-    """Write Y_k(x, y, z), k < bands^2, into out (see the module docstring)."""
+    """Write Y_k(x, y, z), k < bands^2, into out (see the module docstring): in the kernels,
+    for one direction; sh_basis runs it with numpy on arrays x, y, z (N,), out (bands^2, N)."""
     sqrt2 = math.sqrt(2.0)
     c = 1.0           # Re (x + iy)^m
     s = 0.0           # Im (x + iy)^m
@@ -72,19 +73,20 @@ def sh_eval(bands, K, x, y, z, out):
                 out[base - m] = sqrt2 * K[l, m] * q * s
 
 
-def sh_basis(bands, dirs):
-    """Y_k for an (..., 3) array of unit directions: (..., bands^2)."""
+def sh_basis(bands, dirs, chunk=1 << 16):
+    """Y_k for an (..., 3) array of unit directions: (..., bands^2). sh_eval's own lines run
+    by numpy on whole arrays (chunks of directions): the same operations in the same order
+    per direction, so the same bits as the kernels, and no kernel to compile."""
     K = normalisation(bands)
-    flat = np.ascontiguousarray(dirs.reshape(-1, 3), np.float64)
+    flat = np.asarray(dirs, np.float64).reshape(-1, 3)
     out = np.empty((flat.shape[0], bands * bands))
-    for_rows(_basis_rows, flat.shape[0], bands, K, flat, out)
+    rows = np.empty((bands * bands, min(chunk, flat.shape[0])))
+    for start in range(0, flat.shape[0], chunk):
+        d = flat[start:start + chunk]
+        block = rows[:, :d.shape[0]]
+        sh_eval.py_func(bands, K, d[:, 0], d[:, 1], d[:, 2], block)
+        out[start:start + d.shape[0]] = block.T
     return out.reshape(dirs.shape[:-1] + (bands * bands,))
-
-
-@njit(**NJIT)
-def _basis_rows(row0, row1, bands, K, dirs, out):
-    for i in range(row0, row1):
-        sh_eval(bands, K, dirs[i, 0], dirs[i, 1], dirs[i, 2], out[i])
 
 
 @njit(**NJIT)
