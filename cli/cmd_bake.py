@@ -44,9 +44,13 @@ from .progress import level_progress
 @click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
               help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
                    "by default).")
+@click.option("--each", is_flag=True,
+              help="Bake every input into its own folder DIR/<name>/ (one process, inputs in "
+                   "parallel) instead of one cube-map array; an input that fails is reported "
+                   "and the others are still baked (exit status 1).")
 @dds_header_option
 @environment_options
-def command(inputs, out_dir, container, size, levels, samples, source_size, clamp, lobe,
+def command(inputs, out_dir, container, each, size, levels, samples, source_size, clamp, lobe,
             phong_exponents, cube_format,
             bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
@@ -63,10 +67,13 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
       $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
       $ envbake bake sky.hdr -o out/sky --format ktx2 --cube-format bc6h
       $ envbake bake sky.hdr -o out/babylon --target babylon
+      $ envbake bake hdri/*.exr --each -o out/probes
     """
     import envbake
     from envbake.errors import UsageError
     target = out_dir
+    if each and out_dir is None:
+        raise UsageError("--each bakes every input into DIR/<name>/: give DIR with -o/--output")
     if target is None:
         if len(inputs) != 1:
             raise UsageError(f"{len(inputs)} inputs make cube-map arrays, which have no default "
@@ -88,21 +95,53 @@ def command(inputs, out_dir, container, size, levels, samples, source_size, clam
         if bars[path]:
             bars[path](level, done, total)
 
+    options = dict(format=container, size=size, levels=levels,
+                   samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
+                   phong_exponents=phong_exponents,
+                   irradiance_size=irradiance_size, irradiance_method=irradiance_method,
+                   bands=bands, window=window, strength=strength, lut_size=lut_size,
+                   lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,
+                   cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
+                   dds_header=dds_header, multitap=int(multitap) if multitap else None,
+                   sanitize=environment["sanitize"], input_space=environment["input_space"],
+                   output_space=environment["output_space"], rotate=environment["rotate"],
+                   up=environment["up"], mirror=environment["mirror"],
+                   target=engine, supercompress=supercompress)
+    if each:
+        return _bake_each(inputs, out_dir, options)
     try:
-        envbake.bake(list(inputs), target, format=container, size=size, levels=levels,
-                     samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
-                     phong_exponents=phong_exponents,
-                     irradiance_size=irradiance_size, irradiance_method=irradiance_method,
-                     bands=bands, window=window, strength=strength, lut_size=lut_size,
-                     lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,
-                     cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
-                     dds_header=dds_header, multitap=int(multitap) if multitap else None,
-                     sanitize=environment["sanitize"], input_space=environment["input_space"],
-                     output_space=environment["output_space"], rotate=environment["rotate"],
-                     up=environment["up"], mirror=environment["mirror"],
-                     target=engine, supercompress=supercompress, progress=progress)
+        envbake.bake(list(inputs), target, progress=progress, **options)
     finally:
         for bar in bars.values():
             if bar:
                 bar.close()
     say_written(out_dir, target + "/")
+
+
+def _bake_each(inputs, out_dir, options):
+    """bake --each: one folder per input; a failed input is one line on stderr (naming it)
+    and exit status 1 once the others are done."""
+    import logging
+    import sys
+    from envbake.pipeline.baking import bake_each
+    bar = None
+    ctx = click.get_current_context()
+    if not ctx.find_root().obj.get("quiet") and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=len(inputs), desc="bake --each", unit="input", file=sys.stderr, leave=False)
+    try:
+        results = bake_each(inputs, out_dir, **options,
+                            done=(lambda path: bar.update(1)) if bar else None)
+    finally:
+        if bar:
+            bar.close()
+    failed = [(path, error) for path, _, error in results if error is not None]
+    log = logging.getLogger("envbake")
+    for path, error in failed:
+        text = str(error) if getattr(error, "filename", None) is None else \
+            f"{error.filename}: {error.strerror or error}"
+        log.error(text if text.startswith(path) else f"{path}: {text}")
+    if failed:
+        log.error(f"bake --each: {len(failed)} of {len(inputs)} inputs failed; the others are "
+                  f"in {out_dir}/")
+        sys.exit(1)

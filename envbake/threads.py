@@ -39,11 +39,12 @@ def set_count(threads):
 
 
 def _executor(workers):
+    """The shared pool, with at least `workers` threads. A bigger one replaces it without a
+    shutdown (another thread may still be submitting to the old one, whose idle threads end
+    once it is collected)."""
     global _pool, _pool_size
     with _lock:
         if _pool is None or _pool_size < workers:
-            if _pool is not None:
-                _pool.shutdown(wait=False)
             _pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="envbake",
                                        initializer=_mark_worker)
             _pool_size = workers

@@ -7,6 +7,7 @@ import contextlib
 import os
 import sys
 import tempfile
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,22 +61,33 @@ def _text(getter, default=""):
         return default
 
 
+_CAPTURE = threading.Lock()
+
+
 @contextlib.contextmanager
 def _c_stderr_captured(sink):
     """Route the process's C-level stderr (file descriptor 2) into `sink` (a list) while the
     block runs: libpng and libjpeg print their complaints there by themselves, and envbake
-    reports an input's problem in one line of its own."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile() as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            sink.extend(tmp.read().decode("utf-8", "replace").split("\n"))
+    reports an input's problem in one line of its own. One reader at a time (the descriptor
+    is the process's); envbake's own lines that another thread logged meanwhile (`bake
+    --each`) go on to the real stderr."""
+    with _CAPTURE:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        with tempfile.TemporaryFile() as tmp:
+            os.dup2(tmp.fileno(), 2)
+            try:
+                yield
+            finally:
+                sys.stderr.flush()
+                os.dup2(saved, 2)
+                os.close(saved)
+                tmp.seek(0)
+                lines = tmp.read().decode("utf-8", "replace").split("\n")
+                ours = [line for line in lines if line.startswith("envbake: ")]
+                if ours:
+                    os.write(2, ("\n".join(ours) + "\n").encode())
+                sink.extend(line for line in lines if not line.startswith("envbake: "))
 
 
 def _last_line(*messages):

@@ -263,3 +263,43 @@ def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def bake_each(inputs, out_dir, jobs=None, done=None, **options):
+    """`bake --each`: every input into its own folder out_dir/<input's stem>/, byte for byte
+    what `bake(input, out_dir/<stem>)` writes, in one process and `jobs` inputs at a time
+    (threads; default the worker-thread count). An input that fails (a bad file, a failed
+    write) leaves no folder of its own behind and does not stop the others. done(input) is
+    called as each one finishes. Returns [(input, folder, error or None)] in the order given."""
+    from concurrent.futures import ThreadPoolExecutor
+    from .. import threads
+    from ..errors import EnvbakeError
+    from ..io.files import input_stem
+    inputs = [os.fspath(p) for p in inputs]
+    folders = [os.path.join(out_dir, input_stem(p)) for p in inputs]
+    seen = {}
+    for path, folder in zip(inputs, folders):
+        if folder in seen:
+            raise UsageError(f"--each: {seen[folder]} and {path} would both bake into {folder}; "
+                             "rename one, or bake them separately")
+        seen[folder] = path
+
+    def one(path, folder):
+        made = not os.path.exists(folder)
+        try:
+            bake([path], folder, **options)
+            error = None
+        except (EnvbakeError, OSError) as exc:
+            if made and os.path.isdir(folder) and not os.listdir(folder):
+                os.rmdir(folder)
+            error = exc
+        if done:
+            done(path)
+        return path, folder, error
+
+    os.makedirs(out_dir, exist_ok=True)
+    jobs = max(1, min(len(inputs), jobs or threads.count()))
+    if jobs == 1:
+        return [one(p, f) for p, f in zip(inputs, folders)]
+    with ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="envbake-each") as pool:
+        return list(pool.map(one, inputs, folders))
