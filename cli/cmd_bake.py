@@ -104,6 +104,7 @@ def command(inputs, out_dir, container, each, size, levels, samples, source_size
                    cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
                    dds_header=dds_header, multitap=int(multitap) if multitap else None,
                    sanitize=environment["sanitize"], input_space=environment["input_space"],
+                   input_transfer=environment["input_transfer"],
                    output_space=environment["output_space"], rotate=environment["rotate"],
                    up=environment["up"], mirror=environment["mirror"],
                    target=engine, supercompress=supercompress)

@@ -37,7 +37,7 @@ def command(bake, source, kind, samples, tolerance, detect, as_json, environment
     result = envbake.check(bake, source, kind=kind, samples=samples, tolerance=tolerance,
                            detect=detect, sanitize=o["sanitize"], input_space=o["input_space"],
                            working_space=o["output_space"], rotate=o["rotate"], up=o["up"],
-                           mirror=o["mirror"])
+                           mirror=o["mirror"], input_transfer=o["input_transfer"])
     if as_json:
         click.echo(json.dumps(result.to_dict(), indent=2))
     else:

@@ -29,6 +29,11 @@ sanitize_option = click.option(
 input_space_option = click.option(
     "--input-space", default=None, metavar="NAME",
     help="RGB colour space of the input (any colour-science name; default linear sRGB/Rec.709).")
+input_transfer_option = click.option(
+    "--input-transfer", type=click.Choice(["linear", "srgb"]), default=None,
+    help="How the input's values become linear radiance: srgb undoes the sRGB curve, linear "
+         "takes them as stored. Default: srgb for integer (LDR) files (8/16-bit PNG, JPEG, "
+         "TIFF; BC1-BC7), linear for float ones.")
 output_space_option = click.option(
     "--output-space", default=None, metavar="NAME",
     help="RGB colour space to work and write in (default linear sRGB/Rec.709).")
@@ -66,17 +71,18 @@ frame_options = [
 
 
 def environment_options(f):
-    """--sanitize, --input-space, --output-space and the frame options (--rotate, --up,
+    """--sanitize, --input-space, --input-transfer, --output-space and the frame options (--rotate, --up,
     --mirror), for every command that reads an environment; the command gets them as one
     `environment` dict for `load`."""
     import functools
-    names = ("sanitize", "input_space", "output_space", "rotate", "up", "mirror")
+    names = ("sanitize", "input_space", "input_transfer", "output_space", "rotate", "up", "mirror")
 
     @functools.wraps(f)
     def wrapper(*args, **kwargs):
         kwargs["environment"] = {name: kwargs.pop(name) for name in names}
         return f(*args, **kwargs)
-    for opt in reversed([sanitize_option, input_space_option, output_space_option, *frame_options]):
+    for opt in reversed([sanitize_option, input_space_option, input_transfer_option,
+                         output_space_option, *frame_options]):
         wrapper = opt(wrapper)
     return wrapper
 
@@ -85,9 +91,11 @@ def load(path, environment):
     """The environment at `path`, read with the environment options."""
     from envbake.pipeline.inputs import load_environment
     o = environment
-    return load_environment(path, sanitize=o["sanitize"], input_space=o["input_space"],
-                            working_space=o["output_space"], rotate=o["rotate"], up=o["up"],
-                            mirror=o["mirror"])
+    env = load_environment(path, sanitize=o["sanitize"], input_space=o["input_space"],
+                           working_space=o["output_space"], rotate=o["rotate"], up=o["up"],
+                           mirror=o["mirror"], input_transfer=o["input_transfer"])
+    o["decoded_transfer"] = env.transfer        # for file_attributes
+    return env
 
 
 def file_attributes(environment):
@@ -97,6 +105,8 @@ def file_attributes(environment):
     from envbake.sphere import frames
     o = (environment["rotate"], environment["up"], environment["mirror"])
     attributes = {"envbake:colour_space": canonical_name(environment["output_space"])}
+    if environment.get("decoded_transfer") == "srgb":
+        attributes["envbake:input_transfer"] = "sRGB decoded to linear (IEC 61966-2-1)"
     if not frames.is_identity(*o):
         attributes["envbake:frame"] = frames.summary(*o)
     return attributes

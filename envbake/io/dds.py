@@ -1,5 +1,6 @@
 """A small DDS reader and writer for the formats envbake uses (OpenImageIO reads DDS but
-writes none, and decodes no float DDS but BC6H).
+writes none, reads only the top level of a compressed cube map, and decodes no float DDS but
+BC6H; its block decoder is what decode_surfaces uses for BC1-BC7).
 
 Layout in the file (Microsoft's DDS programming guide): the 4-byte magic, the 124-byte
 DDS_HEADER, the 20-byte DDS_HEADER_DXT10 when the pixel format's FourCC is 'DX10', then the
@@ -13,7 +14,7 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from .files import read_bytes
-from .formats import BY_D3DFMT, BY_DXGI, FORMATS, decode_surface, encode_surface
+from .formats import BY_D3DFMT, BY_DXGI, FORMATS, decode_surfaces, encode_surface
 from .limits import check_dimensions
 from .ranges import fit_levels
 
@@ -77,6 +78,15 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False, target="DDS f
         want = (elements, max(1, height >> m), max(1, width >> m))
         if lv.shape[:3] != want:
             raise UsageError(f"DDS mip level {m} has shape {lv.shape[:3]}, expected {want}")
+    parts = [header(fmt, width, height, mips, cube, array_size, legacy)]
+    for e in range(elements):
+        for lv in levels:
+            parts.append(encode_surface(lv[e], fmt, bc6h_quality))
+    return b"".join(parts)
+
+
+def header(fmt, width, height, mips=1, cube=False, array_size=1, legacy=False):
+    """The magic, DDS_HEADER and (unless legacy) DDS_HEADER_DXT10 of a texture."""
     flags = DDSD_CAPS | DDSD_HEIGHT | DDSD_WIDTH | DDSD_PIXELFORMAT
     if fmt.block > 1:              # block-compressed: the top level's size in bytes
         flags |= DDSD_LINEARSIZE
@@ -94,22 +104,19 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False, target="DDS f
         caps2 = DDSCAPS2_CUBEMAP | DDSCAPS2_CUBEMAP_ALLFACES
     fourcc = struct.pack("<I", fmt.d3dfmt) if legacy else b"DX10"
     pixel_format = struct.pack("<II4s5I", 32, DDPF_FOURCC, fourcc, 0, 0, 0, 0, 0)
-    header = struct.pack("<7I44s32s5I", 124, flags, height, width, pitch, 0, mips, b"\0" * 44,
-                         pixel_format, caps, caps2, 0, 0, 0)
-    parts = [MAGIC, header]
+    out = MAGIC + struct.pack("<7I44s32s5I", 124, flags, height, width, pitch, 0, mips,
+                              b"\0" * 44, pixel_format, caps, caps2, 0, 0, 0)
     if not legacy:
-        parts.append(struct.pack("<5I", fmt.dxgi, D3D10_RESOURCE_DIMENSION_TEXTURE2D,
-                                 D3D10_RESOURCE_MISC_TEXTURECUBE if cube else 0, array_size, 0))
-    for e in range(elements):
-        for lv in levels:
-            parts.append(encode_surface(lv[e], fmt, bc6h_quality))
-    return b"".join(parts)
+        out += struct.pack("<5I", fmt.dxgi, D3D10_RESOURCE_DIMENSION_TEXTURE2D,
+                           D3D10_RESOURCE_MISC_TEXTURECUBE if cube else 0, array_size, 0)
+    return out
 
 
 def decode_dds(data, source="DDS file", decode=True):
     """Parse DDS bytes into a DDSImage; InputError naming the problem for anything else.
-    decode=False checks the header and the data's length and leaves `levels` empty;
-    decode=None decodes where envbake can (not BC6H)."""
+    decode=False checks the header and the data's length and leaves `levels` empty
+    (decode=None: the same as True; every format envbake reads is decoded, BC1-BC7 through
+    OpenImageIO)."""
     if len(data) < 128 or data[:4] != MAGIC:
         raise InputError(f"{source}: not a DDS file (no 'DDS ' magic)")
     (size, flags, height, width, _pitch, depth, mips, _r, pf, caps, caps2) = struct.unpack(
@@ -169,17 +176,16 @@ def decode_dds(data, source="DDS file", decode=True):
         raise InputError(f"{source}: truncated DDS: {len(data)} bytes, the header promises {need}")
     image = DDSImage(format=fmt.name, cube=cube, array_size=array_size, width=width,
                      height=height, level_sizes=shapes, legacy_header=legacy)
-    if decode is None:
-        decode = fmt.name != "bc6h"
-    if not decode:
+    if decode is False:
         return image
-    levels = [np.empty((elements, h, w, fmt.channels), np.float32) for h, w in shapes]
-    pos = offset
-    for e in range(elements):
-        for m, (shape, nbytes) in enumerate(zip(shapes, sizes)):
-            levels[m][e] = decode_surface(data[pos:pos + nbytes], fmt, shape, source)
-            pos += nbytes
-    image.levels = levels
+    # face-major in the file (element 0's whole chain, then element 1's); decoded per level
+    starts = [offset + e * sum(sizes) + sum(sizes[:m]) for e in range(elements)
+              for m in range(len(sizes))]
+    image.levels = [decode_surfaces(b"".join(data[starts[e * len(sizes) + m]:
+                                                  starts[e * len(sizes) + m] + sizes[m]]
+                                             for e in range(elements)),
+                                    fmt, shape, elements, source)
+                    for m, shape in enumerate(shapes)]
     return image
 
 

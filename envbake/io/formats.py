@@ -12,9 +12,12 @@ texels into its bytes and back.
 | rg16f      | 2 x half, 4                    |   34 |    112 |  83 R16G16_SFLOAT               |
 | rg32f      | 2 x float, 8                   |   16 |    115 | 103 R32G32_SFLOAT               |
 
-(and, read only: rgb32f, r16f, r32f). R11G11B10F puts R in the low bits (DXGI and Vulkan
+(and, read only: rgb32f, r16f, r32f, and the block formats BC1-BC7 a cube map may hold: bc1
+bc2 bc3 bc7 (RGBA, with _srgb variants), bc4 (R), bc5 (RG), bc6h_sf (signed BC6H), decoded
+through OpenImageIO, bc6h.decode_blocks). R11G11B10F puts R in the low bits (DXGI and Vulkan
 name the same layout from opposite ends). Packing never resamples; values are clamped into
-the format first (ranges.py).
+the format first (ranges.py). `integer`: the format stores 8-bit-class LDR values (0..1),
+which readers decode as sRGB unless told (docs/inputs-formats.md).
 """
 from dataclasses import dataclass
 
@@ -33,6 +36,7 @@ class PixelFormat:
     d3dfmt: int          # legacy DDS FourCC code, 0 where none exists
     vk: int              # VkFormat, 0 where KTX2 is not written
     type_size: int       # KTX2 typeSize: the size of the data type to endian-swap
+    integer: bool = False   # LDR unsigned-normalised texels (the BC1-BC5, BC7 families)
 
     def surface_bytes(self, width, height):
         """Bytes of one width x height surface (whole 4 x 4 blocks for BC6H)."""
@@ -52,12 +56,26 @@ FORMATS = {f.name: f for f in (
     PixelFormat("rgb32f", 3, 12, 1, 6, 0, 106, 4),
     PixelFormat("r16f", 1, 2, 1, 54, 111, 76, 2),
     PixelFormat("r32f", 1, 4, 1, 41, 114, 100, 4),
+    # read only: block formats (legacy FourCCs DXT1, DXT3, DXT5, ATI1, ATI2 as their codes)
+    PixelFormat("bc1", 4, 8, 4, 71, 0x31545844, 133, 1, True),
+    PixelFormat("bc1_srgb", 4, 8, 4, 72, 0, 134, 1, True),
+    PixelFormat("bc2", 4, 16, 4, 74, 0x33545844, 135, 1, True),
+    PixelFormat("bc2_srgb", 4, 16, 4, 75, 0, 136, 1, True),
+    PixelFormat("bc3", 4, 16, 4, 77, 0x35545844, 137, 1, True),
+    PixelFormat("bc3_srgb", 4, 16, 4, 78, 0, 138, 1, True),
+    PixelFormat("bc4", 1, 8, 4, 80, 0x31495441, 139, 1, True),
+    PixelFormat("bc5", 2, 16, 4, 83, 0x32495441, 141, 1, True),
+    PixelFormat("bc6h_sf", 3, 16, 4, 96, 0, 144, 1),
+    PixelFormat("bc7", 4, 16, 4, 98, 0, 145, 1, True),
+    PixelFormat("bc7_srgb", 4, 16, 4, 99, 0, 146, 1, True),
 )}
 CUBE_FORMATS = ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h")
 LUT_FORMATS = ("rg16f", "rg32f", "rgba16f", "rgba32f")
 BY_DXGI = {f.dxgi: f for f in FORMATS.values()}
 BY_D3DFMT = {f.d3dfmt: f for f in FORMATS.values() if f.d3dfmt}
 BY_VK = {f.vk: f for f in FORMATS.values()}
+BY_VK.update({131: FORMATS["bc1"], 132: FORMATS["bc1_srgb"]})   # BC1 RGB: the same blocks
+DECODED_BY_OIIO = {name for name, f in FORMATS.items() if f.block > 1}
 
 
 # --------------------------------------------------------------------------- packed floats
@@ -130,6 +148,9 @@ def encode_surface(pixels, fmt, bc6h_quality="basic"):
     if fmt.name == "bc6h":
         from .bc6h import encode_bc6h
         return encode_bc6h(pixels, bc6h_quality)
+    if fmt.block > 1:
+        from ..errors import UsageError
+        raise UsageError(f"{fmt.name}: envbake reads this block format but writes only bc6h")
     if fmt.name in ("r11g11b10f", "rgb9e5"):
         rgb = pixels[..., :3] if c >= 3 else np.concatenate(
             [pixels, np.zeros(pixels.shape[:-1] + (3 - c,), pixels.dtype)], -1)
@@ -144,12 +165,20 @@ def encode_surface(pixels, fmt, bc6h_quality="basic"):
     return out.astype(dtype).tobytes()
 
 
+def decode_surfaces(buf, fmt, shape, count, source="file"):
+    """The bytes of `count` (h, w) surfaces one after another -> float32 (count, h, w, C)."""
+    if fmt.block > 1:
+        from .bc6h import decode_blocks
+        return decode_blocks(buf, fmt, shape, count, source)
+    size = fmt.surface_bytes(shape[1], shape[0])
+    return np.stack([decode_surface(buf[e * size:(e + 1) * size], fmt, shape, source)
+                     for e in range(count)])
+
+
 def decode_surface(buf, fmt, shape, source="file"):
     """The bytes of one (h, w) surface -> float32 texels (h, w, C)."""
-    if fmt.name == "bc6h":
-        raise InputError(f"{source}: holds BC6H-compressed texels, which envbake writes but does "
-                         "not decode; read the file with a GPU or OpenImageIO, or bake from an "
-                         "uncompressed source")
+    if fmt.block > 1:
+        return decode_surfaces(buf, fmt, shape, 1, source)[0]
     if fmt.name == "r11g11b10f":
         return unpack_r11g11b10f(np.frombuffer(buf, "<u4").reshape(shape))
     if fmt.name == "rgb9e5":

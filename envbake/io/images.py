@@ -41,6 +41,12 @@ class ImageFile:
     def cube_env(self):
         return self.envmap == "cube"
 
+    @property
+    def integer(self):
+        """The file stores integer texels (8- or 16-bit PNG, JPEG, TIFF): LDR values that
+        OpenImageIO reads as 0..1, with no transfer function undone."""
+        return self.pixel_type in ("uint8", "int8", "uint16", "int16", "uint", "int")
+
 
 def _attributes(spec):
     out = {}
@@ -111,7 +117,8 @@ def read_image(path, all_levels=False):
             detail = _last_line(_text(oiio.geterror), c_messages)
             raise InputError(f"{path}: not an image envbake can read"
                              f"{f' ({detail})' if detail else ''}; "
-                             "use an OpenEXR, Radiance HDR, PNG or DDS file")
+                             "use an OpenEXR, Radiance HDR, PNG, JPEG, TIFF, DDS or KTX2 file "
+                             "(docs/inputs-formats.md)")
         try:
             image = _read_open(inp, path, all_levels, c_messages)
         finally:

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..errors import InputError, UsageError
 from .files import read_bytes
-from .formats import BY_VK, FORMATS, decode_surface, encode_surface
+from .formats import BY_VK, FORMATS, decode_surfaces, encode_surface
 from .limits import check_dimensions
 from .ranges import fit_levels
 
@@ -46,6 +46,10 @@ IDENTIFIER = b"\xabKTX 20\xbb\r\n\x1a\n"
 HEADER = struct.Struct("<9I4I2Q")               # 9 header fields, the index
 LEVEL = struct.Struct("<3Q")
 MODEL_RGBSDA, MODEL_BC6H = 1, 133
+# KHR_DF_MODEL_BC1A .. BC7 of the read-only block formats (KTX 2.0 / Khronos Data Format)
+BLOCK_MODELS = {"bc1": 128, "bc1_srgb": 128, "bc2": 129, "bc2_srgb": 129, "bc3": 130,
+                "bc3_srgb": 130, "bc4": 131, "bc5": 132, "bc6h": 133, "bc6h_sf": 133,
+                "bc7": 134, "bc7_srgb": 134}
 TRANSFER_LINEAR = 1
 FLOAT, SIGNED, EXPONENT = 0x80, 0x40, 0x20
 ALPHA = 15
@@ -64,6 +68,8 @@ def _samples(fmt):
     """The samples of a format's descriptor block, as dfdutils writes them."""
     if fmt.name == "bc6h":
         return [_sample(0, 128, FLOAT, 0, ONE)]
+    if fmt.block > 1:                       # read only (its samples are not compared)
+        return [_sample(0, 8 * fmt.bytes, 0, 0, 0xFFFFFFFF)]
     if fmt.name == "r11g11b10f":
         return [_sample(o, b, c | FLOAT, 0, ONE) for o, b, c in ((0, 11, 0), (11, 11, 1), (22, 10, 2))]
     if fmt.name == "rgb9e5":
@@ -81,7 +87,7 @@ def data_format_descriptor(fmt, primaries=1, supercompressed=False):
     are supercompressed)."""
     samples = _samples(fmt)
     block_size = 24 + 16 * len(samples)
-    model = MODEL_BC6H if fmt.block > 1 else MODEL_RGBSDA
+    model = BLOCK_MODELS[fmt.name] if fmt.block > 1 else MODEL_RGBSDA
     dims = (fmt.block - 1, fmt.block - 1, 0, 0)
     block = struct.pack("<HHHH4B4B8B", 0, 0, 2, block_size, model, primaries, TRANSFER_LINEAR, 0,
                         *dims, 0 if supercompressed else fmt.bytes, 0, 0, 0, 0, 0, 0, 0)
@@ -185,8 +191,8 @@ def _text(value):
 def decode_ktx2(data, source="KTX2 file", decode=True):
     """Parse KTX2 bytes; InputError naming what was found for anything envbake does not read:
     another identifier, supercompression, a vkFormat outside its formats, a DFD that does not
-    match the vkFormat, a truncated level. decode: False leaves `levels` empty, None decodes
-    where envbake can (not BC6H)."""
+    match the vkFormat, a truncated level. decode: False leaves `levels` empty (None: True;
+    BC1-BC7 decode through OpenImageIO)."""
     if len(data) < len(IDENTIFIER) + HEADER.size or data[:12] != IDENTIFIER:
         raise InputError(f"{source}: not a KTX2 file (no KTX 2.0 identifier)")
     (vk, _type_size, width, height, depth, layers, faces, level_count, scheme, dfd_offset,
@@ -213,7 +219,10 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
     if len(data) < index_end or dfd_offset + dfd_length > len(data) or kvd_offset + kvd_length > len(data):
         raise InputError(f"{source}: truncated KTX2 header or index")
     dfd = bytes(data[dfd_offset:dfd_offset + dfd_length])
-    if _layout(dfd) != _layout(data_format_descriptor(fmt, supercompressed=bool(scheme))):
+
+    def key(layout):     # the block formats envbake only reads: colour model, block, bytes
+        return layout[:3] if layout and fmt.block > 1 and fmt.name != "bc6h" else layout
+    if key(_layout(dfd)) != key(_layout(data_format_descriptor(fmt, supercompressed=bool(scheme)))):
         raise InputError(f"{source}: its Data Format Descriptor (colour model, texel block, bytes "
                          f"or samples {_layout(dfd)}) does not describe vkFormat {vk} ({fmt.name})"
                          + (" with Zstandard supercompression (bytesPlane0 0)" if scheme else ""))
@@ -229,8 +238,6 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
     image = KTX2Image(format=fmt.name, cube=faces == 6, layers=layers, width=width,
                       height=max(1, height), level_sizes=shapes, key_values=key_values, dfd=dfd,
                       supercompression="zstd" if scheme == 2 else None)
-    if decode is None:
-        decode = fmt.name != "bc6h"
     for m, (h, w) in enumerate(shapes):
         offset, length, raw_length = LEVEL.unpack_from(data, 12 + HEADER.size + LEVEL.size * m)
         size = fmt.surface_bytes(w, h)
@@ -238,15 +245,12 @@ def decode_ktx2(data, source="KTX2 file", decode=True):
         if offset + length > len(data) or (length if not scheme else raw_length) != want:
             raise InputError(f"{source}: KTX2 level {m} is truncated or of the wrong size "
                              f"({length} bytes at {offset}, a {w}x{h} level needs {want})")
-        if not decode:
+        if decode is False:
             continue
         level_bytes = data[offset:offset + length]
         if scheme:
             level_bytes = _unzstd(level_bytes, want, f"{source}: KTX2 level {m}")
-        level = np.empty((elements, h, w, fmt.channels), np.float32)
-        for e in range(elements):
-            level[e] = decode_surface(level_bytes[e * size:(e + 1) * size], fmt, (h, w), source)
-        image.levels.append(level)
+        image.levels.append(decode_surfaces(level_bytes, fmt, (h, w), elements, source))
     return image
 
 

@@ -11,6 +11,7 @@ from ..errors import InputError
 # aspect (width, height) in face units -> layout name
 ASPECTS = {(2, 1): "latlong", (4, 3): "hcross", (3, 4): "vcross", (6, 1): "hstrip", (1, 6): "vstrip"}
 SUPPORTED = "2:1 latlong, 4:3 horizontal cross, 3:4 vertical cross, 6:1 horizontal strip, 1:6 vertical strip"
+LATLONG_TOLERANCE = 0.02     # a latlong within 2% of 2:1 is read as one (its mapping needs no exact 2:1)
 CUBE_LAYOUTS = ("hcross", "vcross", "hstrip", "vstrip")
 
 # (column, row) of each face in a cross, in face order +X -X +Y -Y +Z -Z
@@ -24,8 +25,16 @@ _CELLS = {
 }
 
 
+def near_latlong(width, height):
+    """Whether a width x height image is a latlong but not exactly 2:1 (within 2%)."""
+    return width != 2 * height and abs(width / (2.0 * height) - 1.0) <= LATLONG_TOLERANCE
+
+
 def detect_layout(width, height, source="input"):
-    """Layout name from an image's aspect ratio; InputError listing the supported ones."""
+    """Layout name from an image's aspect ratio (a latlong within 2% of 2:1, near_latlong);
+    InputError listing the supported ones."""
+    if near_latlong(width, height):
+        return "latlong"
     for (aw, ah), name in ASPECTS.items():
         if width * ah == height * aw:
             if width % aw or height % ah:
@@ -33,6 +42,12 @@ def detect_layout(width, height, source="input"):
                     f"{source}: {width}x{height} looks like a {name} but its faces are not "
                     f"whole texels; resize it to a multiple of {aw}x{ah}")
             return name
+    if abs(width / (2.0 * height) - 1.0) < 0.1:
+        raise InputError(
+            f"{source}: a {width}x{height} image is {width / height:.4g}:1, too far from a 2:1 "
+            f"latlong (equirectangular) map to read as one (envbake takes 2:1 within "
+            f"{LATLONG_TOLERANCE:.0%}); resize it to {2 * height}x{height} or "
+            f"{width}x{max(1, round(width / 2))}")
     for (aw, ah), name in ASPECTS.items():
         if abs(width * ah / (height * aw) - 1.0) < 0.05:
             raise InputError(

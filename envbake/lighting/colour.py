@@ -57,3 +57,15 @@ def luminance_weights(name=None):
     if _is_default(name):
         return np.array(_SRGB_LUMINANCE)
     return np.asarray(colour_space(name).matrix_RGB_to_XYZ[1], np.float64)
+
+
+TRANSFERS = ("linear", "srgb")
+
+
+def srgb_to_linear(values):
+    """The sRGB transfer function decoded (IEC 61966-2-1's EOTF): c / 12.92 up to 0.04045,
+    ((c + 0.055) / 1.055)^2.4 above; float32. What a GPU does when it samples an sRGB
+    texture (checked against colour-science's eotf_sRGB in the tests)."""
+    c = np.asarray(values, np.float64)
+    linear = np.where(c <= 0.04045, c / 12.92, ((np.maximum(c, 0.04045) + 0.055) / 1.055) ** 2.4)
+    return linear.astype(np.float32)

@@ -41,6 +41,8 @@ def _source_record(path, env):
     return {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
             [file_sha256(p) for p in paths],
             "layout": env.layout, "kind": env.kind,
+            "transfer": "sRGB decoded to linear (IEC 61966-2-1)" if env.transfer == "srgb"
+            else "linear (as stored)",
             "size": [env.pixels.shape[1], env.pixels.shape[0]] if env.kind == "latlong"
             else [env.pixels.shape[1]] * 2}
 
@@ -52,7 +54,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
-         target=None, supercompress=None):
+         target=None, supercompress=None, input_transfer=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
     (pipeline/targets.py). cube_format None: rgba16f, or the target's own. Returns the manifest
@@ -69,7 +71,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                             bands=bands, window=window, strength=strength, sanitize=sanitize,
                             input_space=input_space, output_space=output_space, rotate=rotate,
                             up=up, mirror=mirror, progress=progress, cube_format=cube_format,
-                            supercompress=supercompress, lobe=lobe)
+                            supercompress=supercompress, lobe=lobe, input_transfer=input_transfer)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
                          "add --format ktx2")
@@ -96,7 +98,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     for path in inputs:
         path = os.fspath(path)
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                               working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                               working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                               input_transfer=input_transfer)
         sources.append(_source_record(path, env))
         source_sizes.append(source_size or default_source_size(env, size))
         c = sh(env, bands=bands, window=window, strength=strength)
@@ -179,7 +182,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
 def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, clamp,
                  irradiance_size, bands, window, strength, sanitize, input_space, output_space,
-                 rotate, up, mirror, progress, cube_format, supercompress, lobe):
+                 rotate, up, mirror, progress, cube_format, supercompress, lobe,
+                 input_transfer=None):
     """bake --target: one environment into the engine's files and manifest.json."""
     from . import targets
     from ..io.files import input_stem
@@ -206,7 +210,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
     os.makedirs(out_dir, exist_ok=True)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                           working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                           working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                           input_transfer=input_transfer)
     frame = np.asarray(target.frame, float)
     env.frame = frame @ env.frame
     source = _source_record(path, env)

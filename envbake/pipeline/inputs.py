@@ -9,8 +9,9 @@ import os
 import numpy as np
 
 from ..sphere.environment import Environment
-from ..errors import InputError
+from ..errors import InputError, UsageError
 from ..io import babylon_env, dds, images, ktx1, ktx2, layouts
+from ..io.formats import FORMATS
 from ..lighting import colour
 from ..sphere.frames import frame_matrix
 from ..sphere.geometry import FACE_SHORT
@@ -73,13 +74,18 @@ def _environment_from_image(img, source):
     h, w = img.shape[:2]
     layout = layouts.detect_layout(w, h, source)
     if layout == "latlong":
+        if layouts.near_latlong(w, h):
+            log.warning("%s: %dx%d is not exactly 2:1; read as a latlong all the same (a latlong's "
+                        "mapping does not need 2:1: each texel is where its row and column say)",
+                        source, w, h)
         return "latlong", img, layout
     return "cube", layouts.faces_from_layout(img, layout), layout
 
 
 def read_raw(path):
-    """(kind, pixels, layout, lattice) of any supported environment file, without
-    validation of its texels. OpenEXR files mean what OpenEXR says: a cube env map holds
+    """(kind, pixels, layout, lattice, integer) of any supported environment file, without
+    validation of its texels; `integer`: the file stores LDR integer texels (8- or 16-bit
+    PNG, JPEG, TIFF; BC1-BC5, BC7), read as stored in 0..1 (load_environment decodes them). OpenEXR files mean what OpenEXR says: a cube env map holds
     OpenEXR's faces ('exr' lattice), a latlong env map OpenEXR's latlong (resampled once onto
     envbake's); other images are latlongs, crosses or strips by their aspect ratio."""
     path = os.fspath(path)
@@ -87,20 +93,24 @@ def read_raw(path):
         faces = []
         for short in FACE_SHORT:
             name = path.replace("{face}", short)
-            img = images.read_image(name).pixels
-            if img.shape[0] != img.shape[1] or (faces and img.shape[:2] != faces[0].shape[:2]):
-                raise InputError(f"{name}: face is {img.shape[1]}x{img.shape[0]}; all six faces "
+            img = images.read_image(name)
+            shape = img.pixels.shape
+            if shape[0] != shape[1] or (faces and shape[:2] != faces[0].shape[:2]):
+                raise InputError(f"{name}: face is {shape[1]}x{shape[0]}; all six faces "
                                  "must be square and of one size")
-            faces.append(as_rgb(img))
-        return ("cube", np.stack(faces), "faces", "gl")
+            faces.append(as_rgb(img.pixels))
+            integer = img.integer
+        return ("cube", np.stack(faces), "faces", "gl", integer)
     if extension(path) in ENGINE_CUBES:            # Filament's KTX1, Babylon.js's .env: level 0
-        return ("cube", ENGINE_CUBES[extension(path)](path)[0], f"{extension(path)[1:]}-cube", "gl")
+        return ("cube", ENGINE_CUBES[extension(path)](path)[0], f"{extension(path)[1:]}-cube", "gl",
+                False)
     if extension(path) in GPU_CONTAINERS:
         d = GPU_CONTAINERS[extension(path)](path)
         name = extension(path)[1:]
+        integer = FORMATS[d.format].integer
         if d.cube:
-            return ("cube", as_rgb(d.levels[0][:6]), f"{name}-cube", "gl")
-        return _environment_from_image(as_rgb(d.levels[0][0]), path) + ("gl",)
+            return ("cube", as_rgb(d.levels[0][:6]), f"{name}-cube", "gl", integer)
+        return _environment_from_image(as_rgb(d.levels[0][0]), path) + ("gl", integer)
     img = images.read_image(path)
     pixels = as_rgb(img.pixels)
     if img.envmap == "cube":
@@ -109,33 +119,52 @@ def read_raw(path):
             raise InputError(f"{path}: an OpenEXR cube env map (envmap = cube) must be a 1x6 "
                              f"strip of square faces, and its data window is "
                              f"{pixels.shape[1]}x{pixels.shape[0]}")
-        return ("cube", pixels.reshape(6, n, n, 3), "exr-cube", "exr")
+        return ("cube", pixels.reshape(6, n, n, 3), "exr-cube", "exr", img.integer)
     if img.envmap == "latlong":
         kind, pixels, layout = _environment_from_image(pixels, path)
         if kind != "latlong":
             raise InputError(f"{path}: an OpenEXR latlong env map (envmap = latlong) must be "
                              f"2:1, not {pixels.shape[1]}x{pixels.shape[0]}")
-        return ("latlong", from_openexr_latlong(pixels), "exr-latlong", "gl")
-    return _environment_from_image(pixels, path) + ("gl",)
+        return ("latlong", from_openexr_latlong(pixels), "exr-latlong", "gl", img.integer)
+    return _environment_from_image(pixels, path) + ("gl", img.integer)
 
 
 def load_environment(path, sanitize=False, input_space=None, working_space=None, rotate=0.0,
-                     up="y", mirror=None):
+                     up="y", mirror=None, input_transfer=None):
     """Read an environment map: latlong .exr/.hdr, a cross or strip image, an OpenEXR cube env
     map, a DDS or KTX2 cube map or 2D texture, or six face files given as a pattern with '{face}'
     (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB),
     turned into the world frame by rotate/up/mirror (sphere/frames.py; exact, no
-    resampling)."""
+    resampling). Integer (LDR) files are decoded from sRGB to linear, with one warning that
+    they hold no highlight above 1; input_transfer 'linear' or 'srgb' says how instead
+    (Environment.transfer records it)."""
     frame = frame_matrix(rotate, up, mirror)
-    kind, pixels, layout, lattice = read_raw(path)
+    kind, pixels, layout, lattice, integer = read_raw(path)
     pixels = sanitize_pixels(pixels, os.fspath(path), sanitize)
+    transfer = check_transfer(input_transfer) or ("srgb" if integer else "linear")
+    if integer:
+        log.warning("%s: an LDR image (integer texels): nothing in it is brighter than 1, so it "
+                    "has no highlights (no sun) to light with; %s", os.fspath(path),
+                    "decoded from sRGB to linear (--input-transfer linear: its values as they are)"
+                    if transfer == "srgb" else "its values taken as linear (--input-transfer linear)")
+    if transfer == "srgb":
+        pixels = colour.srgb_to_linear(pixels)
     pixels = colour.convert(pixels, input_space, working_space)
     if input_space is not None or working_space is not None:
         pixels = np.maximum(pixels, 0)       # out-of-gamut colours have no negative radiance
     return Environment(kind=kind, pixels=np.ascontiguousarray(pixels, np.float32),
                        source=os.fspath(path), layout=layout,
                        colour_space=colour.canonical_name(working_space), lattice=lattice,
-                       frame=frame)
+                       frame=frame, transfer=transfer)
+
+
+def check_transfer(transfer):
+    """None, or 'linear' / 'srgb' (any case); UsageError otherwise."""
+    if transfer is None:
+        return None
+    if str(transfer).lower() not in colour.TRANSFERS:
+        raise UsageError(f"--input-transfer {transfer!r}: use linear or srgb")
+    return str(transfer).lower()
 
 
 def read_cube_levels(path, cube=0):

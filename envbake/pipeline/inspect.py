@@ -30,7 +30,7 @@ def inspect_file(path):
     info = {"file": path}
     if extension(path) in (".dds", ".ktx2") and "{face}" not in path:
         is_dds = extension(path) == ".dds"
-        d = (dds.read_dds if is_dds else ktx2.read_ktx2)(path, decode=None)   # BC6H stays encoded
+        d = (dds.read_dds if is_dds else ktx2.read_ktx2)(path)
         info.update(container=extension(path)[1:], format=d.format,
                     layout="cube" if d.cube else "2d", width=d.width, height=d.height,
                     levels=len(d.level_sizes), level_sizes=[[w, h] for h, w in d.level_sizes])
@@ -39,7 +39,7 @@ def inspect_file(path):
         else:
             info.update(array_size=max(1, d.layers), layer_count=d.layers,
                         faces=6 if d.cube else 1, key_values=d.key_values)
-        info["decoded"] = bool(d.levels)      # envbake writes BC6H but does not decode it
+        info["decoded"] = bool(d.levels)
         if d.levels:
             info.update(statistics(d.levels[0]))
         if not d.cube and info["array_size"] == 1:
@@ -62,7 +62,7 @@ def inspect_file(path):
         info.update(statistics(levels[0]))
         return info
     if "{face}" in path:
-        kind, pixels, layout, _ = read_raw(path)
+        kind, pixels, layout, *_ = read_raw(path)
         info.update(container="faces", format="float", layout=layout, width=pixels.shape[2],
                     height=pixels.shape[1], levels=1)
         info.update(statistics(pixels))

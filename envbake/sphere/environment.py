@@ -19,7 +19,8 @@ class Environment:
     `frame` (3 x 3, orthogonal) maps a direction of the file to the world: the environment's
     radiance towards world direction w is the file's towards frame^T w. Kernels apply it at
     every lookup and to every texel they integrate, so no frame costs a resampling.
-    `layout` says how the source file stored the map."""
+    `layout` says how the source file stored the map; `transfer` how its values were
+    decoded to linear: 'linear' (as stored) or 'srgb' (an LDR file's sRGB undone)."""
     kind: str
     pixels: np.ndarray
     source: str = "<memory>"
@@ -27,6 +28,7 @@ class Environment:
     colour_space: str = "sRGB"
     lattice: str = "gl"
     frame: np.ndarray = field(default_factory=lambda: IDENTITY.copy())
+    transfer: str = "linear"
 
     @property
     def plain(self):
