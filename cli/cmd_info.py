@@ -37,10 +37,6 @@ def command(files, as_json):
             value = " / ".join(value.split("\n")).strip(" /")       # Filament's sh: 9 lines
             shown = value if len(value) <= 100 else value[:97] + "..."
             click.echo(f"  {key}: {shown}")
-        if not info.get("decoded", True):
-            click.echo(f"  texels not decoded: envbake writes {info['format']} but does not "
-                       "decode it (a GPU or OpenImageIO does)")
-            continue
         names = "RGBA" if len(info["channels"]) > 1 else "Y"
         for name, ch in zip(names, info["channels"]):
             click.echo(f"  {name}: min {_fmt(ch['min'])}  max {_fmt(ch['max'])}  mean {_fmt(ch['mean'])}")

@@ -85,11 +85,11 @@ def test_non_power_of_two_size(run, direction_latlong, existing):
 def test_unsupported_dds_format(run, tmp_path, existing):
     from envbake.io import dds
     data = bytearray(dds.encode_dds([np.ones((6, 4, 4, 4), np.float32)], "rgba16f", cube=True))
-    data[128:132] = (71).to_bytes(4, "little")
-    p = tmp_path / "bc1.dds"
+    data[128:132] = (28).to_bytes(4, "little")
+    p = tmp_path / "rgba8.dds"
     p.write_bytes(bytes(data))
-    _check_error(run("convert", p, "-o", existing[0]), "bc1.dds", "BC1_UNORM", out=existing[0],
-                 before=existing[1])
+    _check_error(run("convert", p, "-o", existing[0]), "rgba8.dds", "R8G8B8A8_UNORM",
+                 out=existing[0], before=existing[1])
 
 
 def test_traceback_only_with_verbose(tmp_path):

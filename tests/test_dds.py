@@ -77,11 +77,8 @@ def test_reader_names_unsupported_formats_and_truncation():
     data = bytearray(dds.encode_dds(_cube_chain(), "rgba16f", cube=True))
     with pytest.raises(InputError, match="truncated"):
         dds.decode_dds(bytes(data[:-10]), "x.dds")
-    data[128:132] = (96).to_bytes(4, "little")       # BC6H_SF16: signed, not written or read
-    with pytest.raises(InputError, match=r"DXGI 96 \(BC6H_SF16\)"):
-        dds.decode_dds(bytes(data), "x.dds")
-    data[128:132] = (95).to_bytes(4, "little")       # BC6H_UF16: written, not decoded
-    with pytest.raises(InputError, match="holds BC6H-compressed texels"):
+    data[128:132] = (28).to_bytes(4, "little")       # R8G8B8A8_UNORM: not read
+    with pytest.raises(InputError, match=r"DXGI 28 \(R8G8B8A8_UNORM\)"):
         dds.decode_dds(bytes(data), "x.dds")
     with pytest.raises(InputError, match="not a DDS"):
         dds.decode_dds(b"hello" * 40, "x.dds")

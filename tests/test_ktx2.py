@@ -151,11 +151,9 @@ def test_ktx2_inputs_and_info(run, files, tmp_path):
     a, b = json.loads(r.stdout)
     assert a["container"] == "ktx2" and a["layout"] == "cube" and a["array_size"] == 2 and a["levels"] == 2
     assert a["key_values"]["KTXorientation"] == "rd" and a["channels"][0]["max"] > 1
-    assert b["format"] == "bc6h" and b["decoded"] is False
-    r = run("info", files["specular-bc6h"][0])
-    assert "not decoded" in r.stdout
-    r = run("sh", files["specular-bc6h"][0])
-    assert r.exit_code == 2 and "BC6H" in r.stderr
+    assert b["format"] == "bc6h" and b["decoded"] is True and b["channels"][0]["max"] > 1
+    r = run("sh", files["specular-bc6h"][0])      # BC6H is read back (test_bc_decode.py)
+    assert r.exit_code == 0, r.stderr
 
 
 def _broken(tmp_path, name, data):
