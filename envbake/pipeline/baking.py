@@ -93,7 +93,6 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     refuse_inputs([os.path.join(out_dir, name) for name in
                    ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json",
                     *ltc_names, *([multitap_name] if multitap else []))], inputs)
-    os.makedirs(out_dir, exist_ok=True)
     sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
     for path in inputs:
         path = os.fspath(path)
@@ -118,6 +117,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
     colour_space = colour.canonical_name(output_space)
     sh_docs = [c.to_dict() for c in coefficients]
+    os.makedirs(out_dir, exist_ok=True)        # only now: a bad input leaves no folder
     write_bytes(os.path.join(out_dir, "sh.json"), sh_json.encode_many(sh_docs).encode())
 
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
@@ -208,7 +208,6 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     roughness = targets.roughness_for(target, size, levels)
     names = targets.file_names(target, stem)
     refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
-    os.makedirs(out_dir, exist_ok=True)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
                            working_space=output_space, rotate=rotate, up=up, mirror=mirror,
                            input_transfer=input_transfer)
@@ -221,6 +220,7 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                       clamp=clamp, progress=callback, roughness=roughness)
     irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
     del env
+    os.makedirs(out_dir, exist_ok=True)
     records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
                                          c.irradiance, chain[0],
                                          cube_format, "zstd" if supercompress is None else supercompress)
@@ -274,7 +274,7 @@ def bake_each(inputs, out_dir, jobs=None, done=None, **options):
     """`bake --each`: every input into its own folder out_dir/<input's stem>/, byte for byte
     what `bake(input, out_dir/<stem>)` writes, in one process and `jobs` inputs at a time
     (threads; default the worker-thread count). An input that fails (a bad file, a failed
-    write) leaves no folder of its own behind and does not stop the others. done(input) is
+    write) does not stop the others. done(input) is
     called as each one finishes. Returns [(input, folder, error or None)] in the order given."""
     from concurrent.futures import ThreadPoolExecutor
     from .. import threads
@@ -290,13 +290,10 @@ def bake_each(inputs, out_dir, jobs=None, done=None, **options):
         seen[folder] = path
 
     def one(path, folder):
-        made = not os.path.exists(folder)
         try:
             bake([path], folder, **options)
             error = None
         except (EnvbakeError, OSError) as exc:
-            if made and os.path.isdir(folder) and not os.listdir(folder):
-                os.rmdir(folder)
             error = exc
         if done:
             done(path)
