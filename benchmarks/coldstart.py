@@ -209,6 +209,45 @@ def report(label, python, results, warmups, after, out):
     out()
 
 
+def batch(python, tmp, out, count=20):
+    """`count` bakes of data_synthetic/sky_sun.hdr (warm cache): one process each, in turn and
+    two at a time with --threads 1 (examples/Makefile under make -j2), against one --each."""
+    from run import REPO, run_process
+    exe = os.path.join(os.path.dirname(python), "envbake")
+    folder = os.path.join(tmp, "batch")
+    os.makedirs(folder, exist_ok=True)
+    inputs = []
+    for k in range(count):
+        inputs.append(os.path.join(folder, f"sky{k:02d}.hdr"))
+        shutil.copy(os.path.join(REPO, "data_synthetic", "sky_sun.hdr"), inputs[-1])
+    run_process([exe, "bake", inputs[0], "-o", os.path.join(tmp, "warm")])
+    rows = []
+    wall = cpu = 0.0
+    for k, path in enumerate(inputs):
+        w, c, _ = run_process([exe, "bake", path, "-o", os.path.join(tmp, "one", str(k))])
+        wall, cpu = wall + w, cpu + c
+    rows.append((f"{count} processes, one after another", wall, cpu))
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+    start = time.perf_counter()
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda k: run_process([exe, "--threads", "1", "bake", inputs[k], "-o",
+                                                    os.path.join(tmp, "two", str(k))]),
+                             range(count)))
+    rows.append((f"{count} processes, two at a time, --threads 1 (make -j2)",
+                 time.perf_counter() - start, sum(r[1] for r in runs)))
+    w, c, _ = run_process([exe, "bake", *inputs, "--each", "-o", os.path.join(tmp, "each")])
+    rows.append((f"one `bake --each` of {count}", w, c))
+    out(f"Batches: {count} bakes of data_synthetic/sky_sun.hdr (512x256, default options), warm "
+        "cache:")
+    out()
+    out("| how | wall s | CPU s |")
+    out("|---|---:|---:|")
+    for label, w, c in rows:
+        out(f"| {label} | {w:.1f} | {c:.1f} |")
+    out()
+
+
 def main(argv=None, python=None, output=None, lines=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="cold runs per command (default 3)")
@@ -217,6 +256,8 @@ def main(argv=None, python=None, output=None, lines=None):
     ap.add_argument("--commands", default=None,
                     help="comma-separated first words of the commands to run (default: all)")
     ap.add_argument("--no-warmup", action="store_true", help="skip the runs after envbake warmup")
+    ap.add_argument("--batch", type=int, default=20,
+                    help="bakes in the batch comparison (0: none; default 20)")
     ap.add_argument("--output", default=output or os.path.join(HERE, "coldstart_results.md"))
     args = ap.parse_args(argv)
     python = python or sys.executable
@@ -239,6 +280,8 @@ def main(argv=None, python=None, output=None, lines=None):
         for label, exe in runs:
             only = args.commands.split(",") if args.commands else None
             report(label, exe, *measure(exe, args.repeat, tmp, only, not args.no_warmup), out)
+        if args.batch:
+            batch(python, tmp, out, args.batch)
     with open(args.output, "w") as f:
         f.write("\n".join(text) + "\n")
     if lines is not None:

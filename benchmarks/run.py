@@ -502,6 +502,7 @@ def main():
     cold = run_process([exe, "bake", sky, "-o", os.path.join(tmp, "cold")], env)[0]
     again = run_process([exe, "bake", sky, "-o", os.path.join(tmp, "cold")], env)[0]
     shutil.rmtree(cold_dir, ignore_errors=True)
+    __import__("coldstart").main(["--repeat", str(repeats)])    # per kernel -> coldstart_results.md
     out(f"Cold start, `bake` 1024x512 with an empty NUMBA_CACHE_DIR: {cold:.1f} s (compiles every "
         f"kernel); the next run with that cache: {again:.2f} s.")
     out()
