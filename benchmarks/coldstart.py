@@ -269,8 +269,8 @@ def main(argv=None, python=None, output=None, lines=None):
 
     out("# envbake on an empty numba cache")
     out()
-    out(f"`python benchmarks/coldstart.py --repeat {args.repeat}"
-        + (f" --baseline {args.baseline}" if args.baseline else "") + "`, "
+    shown = " ".join(argv if argv is not None else sys.argv[1:])
+    out(f"`python benchmarks/coldstart.py {shown}`, "
         f"{os.cpu_count()} cores (shared with other work: CPU seconds are the steadier figure). "
         "Whole processes; cold = NUMBA_CACHE_DIR an empty folder; warm = the same command again "
         "with the cache it filled.")
