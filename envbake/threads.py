@@ -22,10 +22,12 @@ _local = threading.local()  # .worker: this thread is one of the pool's
 
 
 def count():
-    """Worker threads the kernels use: set_count's value, else NUMBA_NUM_THREADS (numba's
-    default, every core)."""
-    if _count is not None:
-        return _count
+    """Worker threads the kernels use: set_count's value, else default_count()."""
+    return _count if _count is not None else default_count()
+
+
+def default_count():
+    """NUMBA_NUM_THREADS when set (envbake --threads sets it), else every core."""
     value = os.environ.get("NUMBA_NUM_THREADS")
     if value and value.strip().isdigit() and int(value) > 0:
         return int(value)

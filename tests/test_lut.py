@@ -38,14 +38,15 @@ def test_multiscatter_and_cloth_layout():
 
 
 def test_deterministic_for_any_thread_count():
-    import numba
-    a = brdf_lut(32, 256)
-    numba.set_num_threads(1)
-    try:
-        b = brdf_lut(32, 256)
-    finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert a.tobytes() == b.tobytes()
+    from envbake import threads
+    runs = []
+    for count in (1, 2, 3):            # envbake's worker threads: other chunks of rows each
+        threads.set_count(count)
+        try:
+            runs.append(brdf_lut(32, 256, cloth=True).tobytes())
+        finally:
+            threads.set_count(threads.default_count())
+    assert runs[0] == runs[1] == runs[2]
 
 
 @pytest.mark.parametrize("ext", ["exr", "dds", "png"])

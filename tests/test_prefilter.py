@@ -195,15 +195,17 @@ def test_no_seams_across_cube_edges():
 
 
 def test_deterministic_for_any_thread_count():
-    import numba
+    from envbake import threads
     env = Environment("latlong", _sky_sun(128))
-    a = prefilter_environment(env, size=32, levels=4)
-    numba.set_num_threads(1)
-    try:
-        b = prefilter_environment(env, size=32, levels=4)
-    finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
+    runs = []
+    for count in (1, 2, 3):            # envbake's worker threads: other chunks of rows each
+        threads.set_count(count)
+        try:
+            runs.append(prefilter_environment(env, size=32, levels=4))
+        finally:
+            threads.set_count(threads.default_count())
+    for other in runs[1:]:
+        assert all(x.tobytes() == y.tobytes() for x, y in zip(runs[0], other))
 
 
 def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
