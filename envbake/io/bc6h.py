@@ -38,7 +38,7 @@ def decode_blocks(buf, fmt, shape, count, source="file"):
     h, w, fmt.channels): unsigned-normalised formats in 0..1 as stored (no transfer applied),
     BC6H as half floats."""
     import OpenImageIO as oiio
-    from .dds import header
+    from .dds_header import header
     h, w = shape
     ph, pw = -(-h // 4) * 4, -(-w // 4) * 4
     with tempfile.TemporaryDirectory(prefix="envbake-bc-") as folder:

@@ -13,30 +13,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, UsageError
+from .dds_header import (D3D10_RESOURCE_DIMENSION_TEXTURE2D, D3D10_RESOURCE_MISC_TEXTURECUBE,
+                         DDPF_FOURCC, DDSCAPS2_CUBEMAP, DDSCAPS2_CUBEMAP_ALLFACES,
+                         DDSD_MIPMAPCOUNT, MAGIC, header)
 from .files import read_bytes
 from .formats import BY_D3DFMT, BY_DXGI, FORMATS, decode_surfaces, encode_surface
 from .limits import check_dimensions
 from .ranges import fit_levels
 
-MAGIC = b"DDS "
-DDSD_CAPS, DDSD_HEIGHT, DDSD_WIDTH, DDSD_PITCH = 0x1, 0x2, 0x4, 0x8
-DDSD_PIXELFORMAT, DDSD_MIPMAPCOUNT = 0x1000, 0x20000
-DDPF_FOURCC = 0x4
-DDSCAPS_COMPLEX, DDSCAPS_TEXTURE, DDSCAPS_MIPMAP = 0x8, 0x1000, 0x400000
-DDSCAPS2_CUBEMAP, DDSCAPS2_CUBEMAP_ALLFACES = 0x200, 0xFC00
-D3D10_RESOURCE_DIMENSION_TEXTURE2D = 3
-D3D10_RESOURCE_MISC_TEXTURECUBE = 0x4
 MAX_ARRAY = 2048                    # D3D11's largest texture array
 
 
 # names of formats we recognise but do not read, for the error message
 _DXGI_NAMES = {
     28: "R8G8B8A8_UNORM", 29: "R8G8B8A8_UNORM_SRGB", 87: "B8G8R8A8_UNORM", 24: "R10G10B10A2_UNORM",
-    71: "BC1_UNORM", 72: "BC1_UNORM_SRGB", 74: "BC2_UNORM", 77: "BC3_UNORM", 80: "BC4_UNORM",
-    83: "BC5_UNORM", 96: "BC6H_SF16", 98: "BC7_UNORM", 99: "BC7_UNORM_SRGB",
+    81: "BC4_SNORM", 84: "BC5_SNORM",
     11: "R16G16B16A16_UNORM", 13: "R16G16B16A16_SNORM",
 }
-DDSD_LINEARSIZE = 0x80000
 
 
 # --------------------------------------------------------------------------- files
@@ -83,33 +76,6 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False, target="DDS f
         for lv in levels:
             parts.append(encode_surface(lv[e], fmt, bc6h_quality))
     return b"".join(parts)
-
-
-def header(fmt, width, height, mips=1, cube=False, array_size=1, legacy=False):
-    """The magic, DDS_HEADER and (unless legacy) DDS_HEADER_DXT10 of a texture."""
-    flags = DDSD_CAPS | DDSD_HEIGHT | DDSD_WIDTH | DDSD_PIXELFORMAT
-    if fmt.block > 1:              # block-compressed: the top level's size in bytes
-        flags |= DDSD_LINEARSIZE
-        pitch = fmt.surface_bytes(width, height)
-    else:
-        flags |= DDSD_PITCH
-        pitch = width * fmt.bytes
-    caps = DDSCAPS_TEXTURE
-    if mips > 1:
-        flags |= DDSD_MIPMAPCOUNT
-        caps |= DDSCAPS_COMPLEX | DDSCAPS_MIPMAP
-    caps2 = 0
-    if cube:
-        caps |= DDSCAPS_COMPLEX
-        caps2 = DDSCAPS2_CUBEMAP | DDSCAPS2_CUBEMAP_ALLFACES
-    fourcc = struct.pack("<I", fmt.d3dfmt) if legacy else b"DX10"
-    pixel_format = struct.pack("<II4s5I", 32, DDPF_FOURCC, fourcc, 0, 0, 0, 0, 0)
-    out = MAGIC + struct.pack("<7I44s32s5I", 124, flags, height, width, pitch, 0, mips,
-                              b"\0" * 44, pixel_format, caps, caps2, 0, 0, 0)
-    if not legacy:
-        out += struct.pack("<5I", fmt.dxgi, D3D10_RESOURCE_DIMENSION_TEXTURE2D,
-                           D3D10_RESOURCE_MISC_TEXTURECUBE if cube else 0, array_size, 0)
-    return out
 
 
 def decode_dds(data, source="DDS file", decode=True):
