@@ -1,5 +1,6 @@
 """A small DDS reader and writer for the formats envbake uses (OpenImageIO reads DDS but
-writes none, and decodes no float DDS but BC6H).
+writes none, reads only the top level of a compressed cube map, and decodes no float DDS but
+BC6H; its block decoder is what decode_surfaces uses for BC1-BC7).
 
 Layout in the file (Microsoft's DDS programming guide): the 4-byte magic, the 124-byte
 DDS_HEADER, the 20-byte DDS_HEADER_DXT10 when the pixel format's FourCC is 'DX10', then the
@@ -12,30 +13,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError, UsageError
+from .dds_header import (D3D10_RESOURCE_DIMENSION_TEXTURE2D, D3D10_RESOURCE_MISC_TEXTURECUBE,
+                         DDPF_FOURCC, DDSCAPS2_CUBEMAP, DDSCAPS2_CUBEMAP_ALLFACES,
+                         DDSD_MIPMAPCOUNT, MAGIC, header)
 from .files import read_bytes
-from .formats import BY_D3DFMT, BY_DXGI, FORMATS, decode_surface, encode_surface
+from .formats import BY_D3DFMT, BY_DXGI, FORMATS, decode_surfaces, encode_surface
 from .limits import check_dimensions
 from .ranges import fit_levels
 
-MAGIC = b"DDS "
-DDSD_CAPS, DDSD_HEIGHT, DDSD_WIDTH, DDSD_PITCH = 0x1, 0x2, 0x4, 0x8
-DDSD_PIXELFORMAT, DDSD_MIPMAPCOUNT = 0x1000, 0x20000
-DDPF_FOURCC = 0x4
-DDSCAPS_COMPLEX, DDSCAPS_TEXTURE, DDSCAPS_MIPMAP = 0x8, 0x1000, 0x400000
-DDSCAPS2_CUBEMAP, DDSCAPS2_CUBEMAP_ALLFACES = 0x200, 0xFC00
-D3D10_RESOURCE_DIMENSION_TEXTURE2D = 3
-D3D10_RESOURCE_MISC_TEXTURECUBE = 0x4
 MAX_ARRAY = 2048                    # D3D11's largest texture array
 
 
 # names of formats we recognise but do not read, for the error message
 _DXGI_NAMES = {
     28: "R8G8B8A8_UNORM", 29: "R8G8B8A8_UNORM_SRGB", 87: "B8G8R8A8_UNORM", 24: "R10G10B10A2_UNORM",
-    71: "BC1_UNORM", 72: "BC1_UNORM_SRGB", 74: "BC2_UNORM", 77: "BC3_UNORM", 80: "BC4_UNORM",
-    83: "BC5_UNORM", 96: "BC6H_SF16", 98: "BC7_UNORM", 99: "BC7_UNORM_SRGB",
+    81: "BC4_SNORM", 84: "BC5_SNORM",
     11: "R16G16B16A16_UNORM", 13: "R16G16B16A16_SNORM",
 }
-DDSD_LINEARSIZE = 0x80000
 
 
 # --------------------------------------------------------------------------- files
@@ -77,29 +71,7 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False, target="DDS f
         want = (elements, max(1, height >> m), max(1, width >> m))
         if lv.shape[:3] != want:
             raise UsageError(f"DDS mip level {m} has shape {lv.shape[:3]}, expected {want}")
-    flags = DDSD_CAPS | DDSD_HEIGHT | DDSD_WIDTH | DDSD_PIXELFORMAT
-    if fmt.block > 1:              # block-compressed: the top level's size in bytes
-        flags |= DDSD_LINEARSIZE
-        pitch = fmt.surface_bytes(width, height)
-    else:
-        flags |= DDSD_PITCH
-        pitch = width * fmt.bytes
-    caps = DDSCAPS_TEXTURE
-    if mips > 1:
-        flags |= DDSD_MIPMAPCOUNT
-        caps |= DDSCAPS_COMPLEX | DDSCAPS_MIPMAP
-    caps2 = 0
-    if cube:
-        caps |= DDSCAPS_COMPLEX
-        caps2 = DDSCAPS2_CUBEMAP | DDSCAPS2_CUBEMAP_ALLFACES
-    fourcc = struct.pack("<I", fmt.d3dfmt) if legacy else b"DX10"
-    pixel_format = struct.pack("<II4s5I", 32, DDPF_FOURCC, fourcc, 0, 0, 0, 0, 0)
-    header = struct.pack("<7I44s32s5I", 124, flags, height, width, pitch, 0, mips, b"\0" * 44,
-                         pixel_format, caps, caps2, 0, 0, 0)
-    parts = [MAGIC, header]
-    if not legacy:
-        parts.append(struct.pack("<5I", fmt.dxgi, D3D10_RESOURCE_DIMENSION_TEXTURE2D,
-                                 D3D10_RESOURCE_MISC_TEXTURECUBE if cube else 0, array_size, 0))
+    parts = [header(fmt, width, height, mips, cube, array_size, legacy)]
     for e in range(elements):
         for lv in levels:
             parts.append(encode_surface(lv[e], fmt, bc6h_quality))
@@ -108,8 +80,9 @@ def encode_dds(levels, format="rgba16f", cube=False, legacy=False, target="DDS f
 
 def decode_dds(data, source="DDS file", decode=True):
     """Parse DDS bytes into a DDSImage; InputError naming the problem for anything else.
-    decode=False checks the header and the data's length and leaves `levels` empty;
-    decode=None decodes where envbake can (not BC6H)."""
+    decode=False checks the header and the data's length and leaves `levels` empty
+    (decode=None: the same as True; every format envbake reads is decoded, BC1-BC7 through
+    OpenImageIO)."""
     if len(data) < 128 or data[:4] != MAGIC:
         raise InputError(f"{source}: not a DDS file (no 'DDS ' magic)")
     (size, flags, height, width, _pitch, depth, mips, _r, pf, caps, caps2) = struct.unpack(
@@ -169,17 +142,16 @@ def decode_dds(data, source="DDS file", decode=True):
         raise InputError(f"{source}: truncated DDS: {len(data)} bytes, the header promises {need}")
     image = DDSImage(format=fmt.name, cube=cube, array_size=array_size, width=width,
                      height=height, level_sizes=shapes, legacy_header=legacy)
-    if decode is None:
-        decode = fmt.name != "bc6h"
-    if not decode:
+    if decode is False:
         return image
-    levels = [np.empty((elements, h, w, fmt.channels), np.float32) for h, w in shapes]
-    pos = offset
-    for e in range(elements):
-        for m, (shape, nbytes) in enumerate(zip(shapes, sizes)):
-            levels[m][e] = decode_surface(data[pos:pos + nbytes], fmt, shape, source)
-            pos += nbytes
-    image.levels = levels
+    # face-major in the file (element 0's whole chain, then element 1's); decoded per level
+    starts = [offset + e * sum(sizes) + sum(sizes[:m]) for e in range(elements)
+              for m in range(len(sizes))]
+    image.levels = [decode_surfaces(b"".join(data[starts[e * len(sizes) + m]:
+                                                  starts[e * len(sizes) + m] + sizes[m]]
+                                             for e in range(elements)),
+                                    fmt, shape, elements, source)
+                    for m, shape in enumerate(shapes)]
     return image
 
 

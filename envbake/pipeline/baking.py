@@ -41,6 +41,8 @@ def _source_record(path, env):
     return {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
             [file_sha256(p) for p in paths],
             "layout": env.layout, "kind": env.kind,
+            "transfer": "sRGB decoded to linear (IEC 61966-2-1)" if env.transfer == "srgb"
+            else "linear (as stored)",
             "size": [env.pixels.shape[1], env.pixels.shape[0]] if env.kind == "latlong"
             else [env.pixels.shape[1]] * 2}
 
@@ -52,7 +54,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
-         target=None, supercompress=None, into=None, gltf_convention=None):
+         target=None, supercompress=None, into=None, gltf_convention=None,
+         input_transfer=None):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
     (pipeline/targets.py); with target 'gltf' out_dir is the .glb/.gltf written (into a copy
@@ -75,7 +78,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                             input_space=input_space, output_space=output_space, rotate=rotate,
                             up=up, mirror=mirror, progress=progress, cube_format=cube_format,
                             supercompress=supercompress, lobe=lobe, into=into,
-                            gltf_convention=gltf_convention)
+                            gltf_convention=gltf_convention, input_transfer=input_transfer)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
                          "add --format ktx2")
@@ -97,12 +100,12 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     refuse_inputs([os.path.join(out_dir, name) for name in
                    ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json",
                     *ltc_names, *([multitap_name] if multitap else []))], inputs)
-    os.makedirs(out_dir, exist_ok=True)
     sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
     for path in inputs:
         path = os.fspath(path)
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                               working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                               working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                               input_transfer=input_transfer)
         sources.append(_source_record(path, env))
         source_sizes.append(source_size or default_source_size(env, size))
         c = sh(env, bands=bands, window=window, strength=strength)
@@ -121,6 +124,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
     colour_space = colour.canonical_name(output_space)
     sh_docs = [c.to_dict() for c in coefficients]
+    os.makedirs(out_dir, exist_ok=True)        # only now: a bad input leaves no folder
     write_bytes(os.path.join(out_dir, "sh.json"), sh_json.encode_many(sh_docs).encode())
 
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
@@ -186,7 +190,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, clamp,
                  irradiance_size, bands, window, strength, sanitize, input_space, output_space,
                  rotate, up, mirror, progress, cube_format, supercompress, lobe, into=None,
-                 gltf_convention=None):
+                 gltf_convention=None, input_transfer=None):
     """bake --target: one environment into the engine's files and manifest.json (gltf: one
     glTF, the manifest inside its light)."""
     from . import gltf_target, targets
@@ -221,9 +225,9 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     else:
         names = targets.file_names(target, stem)
         refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
-        os.makedirs(out_dir, exist_ok=True)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                           working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                           working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                           input_transfer=input_transfer)
     frame = np.asarray(target.frame, float)
     env.frame = frame @ env.frame
     source = _source_record(path, env)
@@ -236,6 +240,7 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     if name == "gltf":
         records = [gltf_target.record(out_dir, model, chain, target.convention, into)]
     else:
+        os.makedirs(out_dir, exist_ok=True)
         records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
                                              c.irradiance, chain[0], cube_format,
                                              "zstd" if supercompress is None else supercompress)
@@ -288,3 +293,40 @@ def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def bake_each(inputs, out_dir, jobs=None, done=None, **options):
+    """`bake --each`: every input into its own folder out_dir/<input's stem>/, byte for byte
+    what `bake(input, out_dir/<stem>)` writes, in one process and `jobs` inputs at a time
+    (threads; default the worker-thread count). An input that fails (a bad file, a failed
+    write) does not stop the others. done(input) is
+    called as each one finishes. Returns [(input, folder, error or None)] in the order given."""
+    from concurrent.futures import ThreadPoolExecutor
+    from .. import threads
+    from ..errors import EnvbakeError
+    from ..io.files import input_stem
+    inputs = [os.fspath(p) for p in inputs]
+    folders = [os.path.join(out_dir, input_stem(p)) for p in inputs]
+    seen = {}
+    for path, folder in zip(inputs, folders):
+        if folder in seen:
+            raise UsageError(f"--each: {seen[folder]} and {path} would both bake into {folder}; "
+                             "rename one, or bake them separately")
+        seen[folder] = path
+
+    def one(path, folder):
+        try:
+            bake([path], folder, **options)
+            error = None
+        except (EnvbakeError, OSError) as exc:
+            error = exc
+        if done:
+            done(path)
+        return path, folder, error
+
+    os.makedirs(out_dir, exist_ok=True)
+    jobs = max(1, min(len(inputs), jobs or threads.count()))
+    if jobs == 1:
+        return [one(p, f) for p, f in zip(inputs, folders)]
+    with ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="envbake-each") as pool:
+        return list(pool.map(one, inputs, folders))
