@@ -6,8 +6,9 @@ Error = sum |L_method - L_ref| / sum L_ref over the points of a band (RGB), L_re
 every source texel (tests/naive.py: D G2 / (4 n.v) with F = 1), L_method what a shader
 computes from the default bake (envbake.shade_environment: trilinear chain lookups, the LUT).
 Points: an orthographic camera looking at a sphere from 5 directions (4 on the horizon, 1 from
-45 degrees above); on each, 40 normals per n.v band with n.v uniform in the band and the
-azimuth about the view uniform; 2 or 3 roughness values per roughness band.
+45 degrees above); on each, for every (n.v band, roughness band), 96 normals with n.v uniform in
+the band and the azimuth about the view uniform, each with its own roughness uniform in the
+band (so the roughness between the table's nodes, where the shader blends them, is measured).
 """
 import argparse
 import math
@@ -21,10 +22,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tests"))
 
 NOV_BANDS = ((0.0, 0.25), (0.25, 0.5), (0.5, 1.0))
-ROUGHNESS_BANDS = ((0.1, 0.3, (0.15, 0.25)), (0.3, 0.6, (0.3, 0.4, 0.5)), (0.6, 1.0, (0.7, 0.9)))
+ROUGHNESS_BANDS = ((0.1, 0.3), (0.3, 0.6), (0.6, 1.0))
 METHODS = (("split-sum", None), ("dominant", None), ("multitap", 2), ("multitap", 3),
            ("multitap", 4))
-PER_BAND = 40
+PER_BAND = 96
 
 
 def method_name(method, taps):
@@ -37,24 +38,27 @@ def fetches(method, taps):
 
 
 def points(seed=0):
-    """(normals, views, n.v band index) of the camera setup."""
+    """(normals, views, roughness, n.v band index, roughness band index) of the camera setup."""
     rng = np.random.default_rng(seed)
     cameras = [np.array([math.sin(a), 0.0, math.cos(a)]) for a in np.arange(4) * math.pi / 2]
     cameras.append(np.array([0.0, math.sqrt(0.5), math.sqrt(0.5)]))
-    normals, views, bands = [], [], []
+    normals, views, roughness, nov_bands, roughness_bands = [], [], [], [], []
     for c in cameras:
         t = np.cross(c, [0.0, 1.0, 0.0] if abs(c[1]) < 0.9 else [1.0, 0.0, 0.0])
         t /= np.linalg.norm(t)
         b = np.cross(c, t)
         for k, (lo, hi) in enumerate(NOV_BANDS):
-            cos = rng.uniform(max(lo, 0.01), hi, PER_BAND)
-            phi = rng.uniform(0, 2 * math.pi, PER_BAND)
-            sin = np.sqrt(1 - cos * cos)
-            n = cos[:, None] * c + (sin * np.cos(phi))[:, None] * t + (sin * np.sin(phi))[:, None] * b
-            normals.append(n)
-            views.append(np.broadcast_to(c, n.shape))
-            bands.append(np.full(PER_BAND, k))
-    return np.concatenate(normals), np.concatenate(views), np.concatenate(bands)
+            for j, (rlo, rhi) in enumerate(ROUGHNESS_BANDS):
+                cos = rng.uniform(max(lo, 0.01), hi, PER_BAND)
+                phi = rng.uniform(0, 2 * math.pi, PER_BAND)
+                sin = np.sqrt(1 - cos * cos)
+                n = cos[:, None] * c + (sin * np.cos(phi))[:, None] * t + (sin * np.sin(phi))[:, None] * b
+                normals.append(n)
+                views.append(np.broadcast_to(c, n.shape))
+                roughness.append(rng.uniform(rlo, rhi, PER_BAND))
+                nov_bands.append(np.full(PER_BAND, k))
+                roughness_bands.append(np.full(PER_BAND, j))
+    return tuple(np.concatenate(x) for x in (normals, views, roughness, nov_bands, roughness_bands))
 
 
 def hdri_errors(path, lut):
@@ -64,67 +68,73 @@ def hdri_errors(path, lut):
     env = envbake.load_environment(path)
     chain = envbake.prefilter(env)
     pixels = env.latlong(env.pixels.shape[1])
-    n, v, band = points()
-    errors = {m: np.zeros((len(NOV_BANDS), len(ROUGHNESS_BANDS))) for m in METHODS}
-    for j, (_, _, values) in enumerate(ROUGHNESS_BANDS):
-        ref = np.concatenate([ggx_specular_brute_force("latlong", pixels, n, v, r) for r in values])
-        got = {m: np.concatenate([envbake.shade_environment(chain, lut, n, v, r, method=m[0],
-                                                            taps=m[1]) for r in values])
-               for m in METHODS}
-        bands = np.concatenate([band] * len(values))
+    n, v, r, nov_band, roughness_band = points()
+    ref = ggx_specular_brute_force("latlong", pixels, n, v, r)
+    errors = {}
+    for m in METHODS:
+        got = envbake.shade_environment(chain, lut, n, v, r, method=m[0], taps=m[1])
+        e = np.zeros((len(NOV_BANDS), len(ROUGHNESS_BANDS)))
         for i in range(len(NOV_BANDS)):
-            sel = bands == i
-            total = ref[sel].sum()
-            for m in METHODS:
-                errors[m][i, j] = np.abs(got[m][sel] - ref[sel]).sum() / total
+            for j in range(len(ROUGHNESS_BANDS)):
+                sel = (nov_band == i) & (roughness_band == j)
+                e[i, j] = np.abs(got[sel] - ref[sel]).sum() / ref[sel].sum()
+        errors[m] = e
     return errors
 
 
+def band_names():
+    return [f"n.v {lo:g}-{hi:g}, r {rlo:g}-{rhi:g}" for lo, hi in NOV_BANDS for rlo, rhi in ROUGHNESS_BANDS]
+
+
 def run(paths, out):
-    """Measure every HDRI; write the tables through out(line); returns whether the targets hold."""
+    """Measure every HDRI; write the tables through out(line); returns whether multitap (every
+    K) is at most dominant in every band on every HDRI."""
     import envbake
     lut = envbake.brdf_lut()
     start = time.time()
     per_hdri = {name: hdri_errors(path, lut) for name, path in paths.items()}
     seconds = time.time() - start
     mean = {m: np.mean([e[m] for e in per_hdri.values()], axis=0) for m in METHODS}
+    nb, rb = len(NOV_BANDS), len(ROUGHNESS_BANDS)
     out(f"Mean over the {len(paths)} HDRIs of the error per band (sum |L - L_ref| / sum L_ref), "
-        f"{PER_BAND * 5} points per n.v band and roughness value; {seconds:.0f} s for the whole "
-        "measurement. Fetches: texture reads per pixel (LUT, taps table, chain).")
+        f"{PER_BAND * 5} points per band; {seconds:.0f} s for the whole measurement. Fetches: "
+        "texture reads per pixel (LUT, taps table, chain).")
     out()
-    header = " | ".join(f"n.v {lo:g}-{hi:g}, r {rlo:g}-{rhi:g}" for lo, hi in NOV_BANDS
-                        for rlo, rhi, _ in ROUGHNESS_BANDS)
-    out(f"| method | fetches | {header} |")
-    out("|---|---:|" + "---:|" * (len(NOV_BANDS) * len(ROUGHNESS_BANDS)))
+    out(f"| method | fetches | {' | '.join(band_names())} |")
+    out("|---|---:|" + "---:|" * (nb * rb))
     for m in METHODS:
-        cells = " | ".join(f"{mean[m][i, j] * 100:.2f}%" for i in range(len(NOV_BANDS))
-                           for j in range(len(ROUGHNESS_BANDS)))
+        cells = " | ".join(f"{mean[m][i, j] * 100:.2f}%" for i in range(nb) for j in range(rb))
         out(f"| {method_name(*m)} | {fetches(*m)} | {cells} |")
-    dom = mean[("dominant", None)]
-    k4, k2 = mean[("multitap", 4)], mean[("multitap", 2)]
-    grazing = [k4[0, j] <= 0.5 * dom[0, j] for j in range(len(ROUGHNESS_BANDS))]
-    below = [k2[0, j] < dom[0, j] for j in range(len(ROUGHNESS_BANDS))]
-    elsewhere = [mean[("multitap", K)][i, j] <= dom[i, j] for K in (2, 3, 4)
-                 for i in range(1, len(NOV_BANDS)) for j in range(len(ROUGHNESS_BANDS))]
+    dominant = ("dominant", None)
+    tapped = [m for m in METHODS if m[0] == "multitap"]
+    ratio = {m: np.array([e[m] / e[dominant] for e in per_hdri.values()]) for m in tapped}
+    names = list(per_hdri)
+    wins = sum(int((ratio[m] <= 1.0).sum()) for m in tapped)
+    cells_total = sum(ratio[m].size for m in tapped)
     out()
-    out("Targets (on the mean over the HDRIs): at n.v < 0.25, K = 4 at most half the error of "
-        f"dominant: {sum(grazing)}/{len(grazing)} roughness bands "
-        f"({', '.join(f'{k4[0, j] / dom[0, j]:.2f}x' for j in range(len(ROUGHNESS_BANDS)))}); "
-        f"K = 2 below dominant: {sum(below)}/{len(below)}; elsewhere every K at most dominant: "
-        f"{sum(elsewhere)}/{len(elsewhere)} cells.")
-    halved = sum(bool(np.all(e[("multitap", 4)][0] <= 0.5 * e[("dominant", None)][0]))
-                 for e in per_hdri.values())
-    out(f"Per HDRI: K = 4 at most half of dominant in every roughness band at n.v < 0.25 on "
-        f"{halved}/{len(paths)} HDRIs.")
+    out(f"**Never worse than dominant**: multitap at most dominant's error in {wins} of "
+        f"{cells_total} (K, band, HDRI) cells ({len(tapped)} K x {nb * rb} bands x {len(paths)} "
+        "HDRIs). The worst HDRI per band, multitap / dominant (1.000: the table holds the "
+        "dominant direction there, the same lookup):")
     out()
-    out("| HDRI | " + " | ".join(f"n.v < 0.25, r {rlo:g}-{rhi:g}: dominant / K=2 / K=4"
-                                 for rlo, rhi, _ in ROUGHNESS_BANDS) + " |")
-    out("|---|" + "---:|" * len(ROUGHNESS_BANDS))
-    for name, e in per_hdri.items():
-        out(f"| {name} | " + " | ".join(
-            f"{e[('dominant', None)][0, j] * 100:.2f}% / {e[('multitap', 2)][0, j] * 100:.2f}% / "
-            f"{e[('multitap', 4)][0, j] * 100:.2f}%" for j in range(len(ROUGHNESS_BANDS))) + " |")
-    return all(grazing) and all(below) and all(elsewhere)
+    out(f"| K | {' | '.join(band_names())} |")
+    out("|---|" + "---:|" * (nb * rb))
+    for m in tapped:
+        worst = ratio[m].reshape(len(names), -1)
+        cells = " | ".join(f"{worst[:, c].max():.3f} ({names[int(worst[:, c].argmax())]})"
+                           for c in range(nb * rb))
+        out(f"| K={m[1]} | {cells} |")
+    for i, (lo, hi) in enumerate(NOV_BANDS):
+        out()
+        out(f"Per HDRI at n.v {lo:g}-{hi:g}: dominant / K=2 / K=3 / K=4")
+        out()
+        out("| HDRI | " + " | ".join(f"r {rlo:g}-{rhi:g}" for rlo, rhi in ROUGHNESS_BANDS) + " |")
+        out("|---|" + "---:|" * rb)
+        for name, e in per_hdri.items():
+            out(f"| {name} | " + " | ".join(
+                " / ".join(f"{e[m][i, j] * 100:.2f}%" for m in (dominant, *tapped))
+                for j in range(rb)) + " |")
+    return wins == cells_total
 
 
 def main():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import envbake
-from envbake.lighting.multitap import GRID, LEVELS, TAP_COUNTS, load_table
+from envbake.lighting.multitap import GRID, LEVELS, TAP_COUNTS, assemble, dominant_mix_rows, load_table
 from envbake.sphere.environment import Environment
 
 from clients import REPO, real_hdri
@@ -22,18 +22,58 @@ from naive import ggx_specular_brute_force
 def test_stored_tables(K):
     table, record = load_table(K)
     assert table.shape == (GRID, GRID, K, 3) and record["levels"] == LEVELS
-    s, lod, w = table[..., 0], table[..., 1], table[..., 2]
+    ds, lod, w = table[..., 0], table[..., 1], table[..., 2]
     np.testing.assert_allclose(w.sum(axis=2), 1.0, atol=1e-5)
     assert (w >= 0).all() and (lod >= 0).all() and (lod <= LEVELS - 1).all()
+    s = ds + dominant_mix_rows()[:, None, None]
     assert (s >= -0.2 - 1e-6).all() and (s <= 1.2 + 1e-6).all()
-    # roughness 0 is a mirror: every tap at r, level 0
-    assert np.all(s[0] == 1.0) and np.all(lod[0] == 0.0)
+    # roughness 0 is a mirror: every tap at r (ds = 0 there), level 0
+    assert np.all(ds[0] == 0.0) and np.all(lod[0] == 0.0)
+    # the nodes that fell back hold the dominant direction exactly: ds = 0, lod = roughness (L - 1)
+    keep = np.asarray(record["keep"], bool)
+    roughness = np.arange(GRID) / (GRID - 1)
+    assert np.all(ds[~keep] == 0.0)
+    np.testing.assert_allclose(lod, np.where(keep[..., None], lod, (roughness * (LEVELS - 1))[:, None, None]),
+                               atol=1e-6)
+    # below roughness 0.1 every node is the dominant direction; from 0.6 up most keep their fit
+    assert not keep[:2].any() and keep[9:].mean() > 0.5, keep.astype(int)
+    np.testing.assert_array_equal(np.round(assemble(np.asarray(record["fitted"]), keep), 6), table)
 
 
 def test_the_fitting_script_reproduces_a_row():
+    """Refits rows 0 .. 2 of the kernel-norm fit and re-measures the two validation decisions
+    nearest the margin on their environments (tools/fit_multitap.py --check 2)."""
     r = subprocess.run([sys.executable, os.path.join(REPO, "tools", "fit_multitap.py"), "--check",
                         "2"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_fallen_back_nodes_read_the_dominant_direction():
+    """Where every node around (n.v, roughness) fell back, the multi-tap lookup is the
+    dominant lookup (to the weights' rounding), for every K; where nodes kept their fit, it is
+    not."""
+    rng = np.random.default_rng(3)
+    env = Environment("latlong", rng.uniform(0, 1, (32, 64, 3)).astype(np.float32) ** 8 * 50)
+    chain, lut = envbake.prefilter(env, size=32, levels=LEVELS), envbake.brdf_lut(size=32, samples=64)
+    v = np.array([0.0, 0.0, 1.0])
+    for K in TAP_COUNTS:
+        table, record = load_table(K)
+        keep = np.asarray(record["keep"], bool)
+        cell_fell_back = ~(keep[:-1, :-1] | keep[1:, :-1] | keep[:-1, 1:] | keep[1:, 1:])
+        cell_kept = keep[:-1, :-1] & keep[1:, :-1] & keep[:-1, 1:] & keep[1:, 1:]
+        for cells, same in ((cell_fell_back, True), (cell_kept, False)):
+            j, i = np.nonzero(cells)
+            pick = rng.integers(0, j.size, 300)
+            roughness = (j[pick] + rng.uniform(0, 1, 300)) / (GRID - 1)
+            NoV = np.clip((i[pick] + rng.uniform(0, 1, 300)) / (GRID - 1), 0.01, 1)
+            phi = rng.uniform(0, 2 * np.pi, 300)
+            n = np.stack([np.sqrt(1 - NoV ** 2) * np.cos(phi), np.sqrt(1 - NoV ** 2) * np.sin(phi), NoV], 1)
+            got = envbake.shade_environment(chain, lut, n, v, roughness, method="multitap", taps=K)
+            want = envbake.shade_environment(chain, lut, n, v, roughness, method="dominant")
+            if same:
+                np.testing.assert_allclose(got, want, rtol=1e-5)
+            else:
+                assert np.abs(got - want).max() > 1e-3 * np.abs(want).max()
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +113,9 @@ def _grazing_points(count, seed=0):
 
 @pytest.mark.parametrize("roughness", [0.2, 0.5, 0.8])
 def test_multitap_follows_the_lobe_at_grazing_view(tmp_path_factory, roughness):
-    """On a photographed HDRI at n.v < 0.25 the 2- and 4-tap lookups are nearer the
-    definition than the dominant direction, K = 4 by at least 40% from roughness 0.4 up (the
-    benchmark has every band and HDRI)."""
+    """On a photographed HDRI at n.v < 0.25 the 2- and 4-tap lookups are never worse than the
+    dominant direction (at roughness 0.2 the tables hold it), and from roughness 0.4 up nearer
+    the definition, K = 4 by at least 40% (the benchmark has every band and HDRI)."""
     env = envbake.load_environment(real_hdri(tmp_path_factory, "lobby"))
     chain, lut = envbake.prefilter(env), envbake.brdf_lut()
     n, v = _grazing_points(200)
@@ -86,9 +126,9 @@ def test_multitap_follows_the_lobe_at_grazing_view(tmp_path_factory, roughness):
         got = envbake.shade_environment(chain, lut, n, v, roughness, method=method, taps=taps)
         return np.abs(got - ref).sum() / ref.sum()
     split, dominant, k2, k4 = error("split-sum"), error("dominant"), error("multitap", 2), error("multitap", 4)
-    assert k4 < dominant and k2 < dominant, (split, dominant, k2, k4)
+    assert k4 <= dominant * (1 + 1e-5) and k2 <= dominant * (1 + 1e-5), (split, dominant, k2, k4)
     if roughness >= 0.4:
-        assert k4 <= 0.6 * dominant, (split, dominant, k2, k4)
+        assert k4 <= 0.6 * dominant and k2 < dominant, (split, dominant, k2, k4)
 
 
 # --------------------------------------------------------------------------- files, CLI, GPU

@@ -34,6 +34,13 @@ deterministic). Each row of the table is fitted from grazing up to n.v = 1, each
 neighbour along n.v and from the same node one roughness row down (fresh starts, K - 1 taps
 plus one, only at grazing), and each node's taps are put in one order (canonical), so that
 the tables are smooth and a shader can interpolate them.
+
+The norm is not the error a user sees. tools/fit_multitap.py measures every node on synthetic
+validation environments (tools/multitap_validation.py) and keeps its fit only where it beats
+the dominant direction there with a margin; elsewhere the node holds the dominant direction
+(dominant_nodes, assemble). The stored tables hold s relative to Frostbite's mix factor,
+ds = s - (1 - a)(sqrt(1 - a) + a) (relative), so that such a node, and a pixel between two of
+them, reads exactly the dominant lookup.
 """
 import json
 import math
@@ -533,18 +540,56 @@ def canonical(table):
 
 # --------------------------------------------------------------------------- the stored tables
 
-def table_record(table, levels=LEVELS):
-    """The JSON record of a table (what tools/fit_multitap.py writes)."""
+def dominant_mix_rows(grid=GRID):
+    """Frostbite's mix factor at each roughness row of the table."""
+    _, roughness = grid_axes(grid)
+    return np.array([dominant_mix(r * r) for r in roughness])
+
+
+def relative(table):
+    """The table (rows 0 .. of a grid of table.shape[1] columns) with each tap's s stored as
+    ds = s - dominant_mix(alpha) of its row: what the shader adds Frostbite's mix factor at the
+    pixel's own roughness to."""
+    out = table.copy()
+    out[..., 0] -= dominant_mix_rows(table.shape[1])[:table.shape[0], None, None]
+    return out
+
+
+def dominant_nodes(table, levels=LEVELS):
+    """A relative table whose every node is the dominant direction: each tap at ds = 0 and
+    lod = roughness (L - 1), the weights those of `table` (so that a node blends with fitted
+    neighbours weight for weight)."""
+    out = table.copy()
+    _, roughness = grid_axes(table.shape[1])
+    out[..., 0] = 0.0
+    out[..., 1] = (roughness[:table.shape[0]] * (levels - 1))[:, None, None]
+    return out
+
+
+def assemble(table, keep, levels=LEVELS):
+    """The relative table with the nodes where `keep` (grid, grid) is False set to the
+    dominant direction (dominant_nodes)."""
+    return np.where(keep[:, :, None, None], table, dominant_nodes(table, levels))
+
+
+def table_record(table, fitted, keep, validation, levels=LEVELS):
+    """The JSON record of a table (what tools/fit_multitap.py writes): the shipped `table`, the
+    kernel-norm fit it came from (`fitted`), which nodes keep their fit (the others hold the
+    dominant direction) and the validation that chose them."""
     grid = table.shape[0]
     return {
         "taps": int(table.shape[2]),
         "levels": int(levels),
         "grid": int(grid),
         "axes": f"row j: roughness j/{grid - 1}; column i: n.v = max(i/{grid - 1}, {NOV_MIN})",
-        "tap": "(s, lod, w): direction normalize(mix(n, r, s)), lod in levels of an "
+        "tap": "(ds, lod, w): direction normalize(mix(n, r, s)), s = ds + (1 - a)(sqrt(1 - a) + a) "
+               "(Frostbite's dominant mix at the pixel's a = roughness^2), lod in levels of an "
                f"{levels}-level chain (level i holds roughness i/{levels - 1}), weight w; "
                "sum of w = 1",
         "table": np.round(table, 6).tolist(),
+        "fitted": np.round(fitted, 6).tolist(),
+        "keep": keep.astype(int).tolist(),
+        "validation": validation,
     }
 
 
@@ -562,7 +607,7 @@ def table_for(levels, taps=4, lobe="ggx", what="the multi-tap lookup"):
 
 
 def load_table(K):
-    """The stored table for K taps: (grid, grid, K, 3) rows (s, lod, w), and its record."""
+    """The stored table for K taps: (grid, grid, K, 3) rows (ds, lod, w), and its record."""
     if K not in TAP_COUNTS:
         raise ValueError(f"multi-tap tables exist for K = {', '.join(map(str, TAP_COUNTS))}")
     text = resources.files(__package__).joinpath(TABLE_FILE.format(K=K)).read_text("utf-8")
@@ -570,9 +615,10 @@ def load_table(K):
     return np.asarray(record["table"], np.float64), record
 
 
-TEXTURE_LAYOUT = ("a G x KG texture, RGBA = (s, lod, w, 0): tap k in rows kG .. kG + G - 1 (row 0 "
+TEXTURE_LAYOUT = ("a G x KG texture, RGBA = (ds, lod, w, 0): tap k in rows kG .. kG + G - 1 (row 0 "
                   "first), column i: n.v = i/(G-1), row kG + j: roughness j/(G-1); tap direction "
-                  "normalize(mix(n, r, s)), lod in levels of the chain, weight w (sum 1); sample "
+                  "normalize(mix(n, r, ds + (1 - a)(sqrt(1 - a) + a))), a = roughness^2, lod in "
+                  "levels of the chain, weight w (sum 1); sample "
                   "with linear filtering at ((i + .5)/G, (kG + j + .5)/(KG))")
 
 

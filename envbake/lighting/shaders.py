@@ -86,9 +86,11 @@ vec3 envbakeSpecularDominant(samplerCube prefiltered, sampler2D brdfLut, float l
 }
 
 // Multi-tap (envbake's fit): K lookups at normalize(mix(N, R, s_k)), lod_k, weight w_k, read
-// from the taps table (`envbake lut --multitap K`): a G x KG texture, RGBA = (s, lod, w, 0),
-// tap k in rows kG .. kG + G - 1, node (i, j) at NoV = i/(G-1), roughness = j/(G-1); linear
-// filtering, clamp to edge. The lods are those of the chain the table was fitted for.
+// from the taps table (`envbake lut --multitap K`): a G x KG texture, RGBA = (ds, lod, w, 0),
+// s_k = ds + the dominant direction's mix factor, tap k in rows kG .. kG + G - 1, node (i, j)
+// at NoV = i/(G-1), roughness = j/(G-1); linear filtering, clamp to edge. The lods are those
+// of the chain the table was fitted for. Where the table holds the dominant direction (ds = 0,
+// lod = roughness (L - 1)), this is envbakeSpecularDominant.
 vec3 envbakeSpecularMultitap(samplerCube prefiltered, sampler2D brdfLut, sampler2D taps, vec3 N,
                              vec3 V, float roughness, vec3 f0)
 {
@@ -99,10 +101,12 @@ vec3 envbakeSpecularMultitap(samplerCube prefiltered, sampler2D brdfLut, sampler
     float G = size.x;
     int K = int(size.y / G + 0.5);
     vec2 node = clamp(vec2(NoV, roughness), 0.0, 1.0) * (G - 1.0) + 0.5;
+    float a = roughness * roughness;
+    float dominant = (1.0 - a) * (sqrt(1.0 - a) + a);
     vec3 sum = vec3(0.0);
     for (int k = 0; k < K; ++k) {
         vec3 tap = texture(taps, vec2(node.x / G, (node.y + float(k) * G) / size.y)).rgb;
-        sum += tap.z * textureLod(prefiltered, normalize(mix(N, R, tap.x)), tap.y).rgb;
+        sum += tap.z * textureLod(prefiltered, normalize(mix(N, R, dominant + tap.x)), tap.y).rgb;
     }
     return sum * (f0 * ab.x + ab.y);
 }
@@ -123,8 +127,8 @@ _SPECULAR_HLSL_WORDS = (
      "float2 size; taps.GetDimensions(size.x, size.y);"),
     ("texture(taps, vec2(node.x / G, (node.y + float(k) * G) / size.y))",
      "taps.SampleLevel(linearClamp, float2(node.x / G, (node.y + float(k) * G) / size.y), 0.0)"),
-    ("textureLod(prefiltered, normalize(mix(N, R, tap.x)), tap.y)",
-     "prefiltered.SampleLevel(linearClamp, normalize(lerp(N, R, tap.x)), tap.y)"),
+    ("textureLod(prefiltered, normalize(mix(N, R, dominant + tap.x)), tap.y)",
+     "prefiltered.SampleLevel(linearClamp, normalize(lerp(N, R, dominant + tap.x)), tap.y)"),
     ("normalize(mix(N, R,", "normalize(lerp(N, R,"),
     ("vec3 sum = vec3(0.0);", "float3 sum = (float3)0.0;"),
     ("vec2", "float2"), ("vec3", "float3"))

@@ -5,12 +5,15 @@ albedo), by three methods, on the CPU (`envbake.shade_environment`):
     |  split-sum   P(r, lod) DFG1                                              |
     |  dominant    P(d, lod) DFG1,  d = normalize(mix(n, r, (1-a)(sqrt(1-a)+a))) |
     |  multitap    sum_k w_k P(d_k, lod_k) DFG1,  d_k = normalize(mix(n, r, s_k)) |
+    |              s_k = ds_k + (1-a)(sqrt(1-a)+a)                              |
     |  lod = roughness (L - 1);  DFG1 = LUT scale + bias at (n.v, roughness)   |
     +--------------------------------------------------------------------------+
 
 P is the prefiltered chain sampled trilinearly with seamless filtering (as a GPU samples a
-cube map); (s_k, lod_k, w_k) come from the multi-tap table (multitap.py) interpolated
-bilinearly between its nodes, as the shader's texture lookup does (shaders.py). The first is
+cube map); (ds_k, lod_k, w_k) come from the multi-tap table (multitap.py) interpolated
+bilinearly between its nodes, as the shader's texture lookup does (shaders.py); ds is relative
+to the dominant direction's mix factor, so a node holding the dominant direction (ds = 0,
+lod = roughness (L - 1)) reads exactly what `dominant` reads. The first is
 Karis 2013, the second Lagarde & de Rousiers 2014 (Frostbite), the third envbake's fit.
 """
 import math
@@ -29,7 +32,7 @@ NO_TABLE = np.zeros((2, 2, 1, 3))          # the table argument of the single-lo
 @njit(**NJIT)
 def table_taps(table, NoV, roughness, out):
     """The K taps at (n.v, roughness): bilinear between the table's nodes (i/(G - 1) on both
-    axes), clamped; out (K, 3) rows (s, lod, w)."""
+    axes), clamped; out (K, 3) rows (ds, lod, w)."""
     grid = table.shape[0]
     fx = min(max(NoV, 0.0), 1.0) * (grid - 1)
     fy = min(max(roughness, 0.0), 1.0) * (grid - 1)
@@ -53,12 +56,16 @@ def prefiltered(pyr, offsets, sizes, table, method, nx, ny, nz, vx, vy, vz, roug
     count = 1
     if method == 0:
         taps[0, 0], taps[0, 1], taps[0, 2] = 1.0, lod, 1.0
-    elif method == 1:
-        a = roughness * roughness
-        taps[0, 0], taps[0, 1], taps[0, 2] = (1.0 - a) * (math.sqrt(1.0 - a) + a), lod, 1.0
     else:
-        count = table.shape[2]
-        table_taps(table, max(NoV, 1e-4), roughness, taps)
+        a = roughness * roughness
+        s_dominant = (1.0 - a) * (math.sqrt(1.0 - a) + a)
+        if method == 1:
+            taps[0, 0], taps[0, 1], taps[0, 2] = s_dominant, lod, 1.0
+        else:
+            count = table.shape[2]
+            table_taps(table, max(NoV, 1e-4), roughness, taps)
+            for k in range(count):
+                taps[k, 0] += s_dominant
     c0 = 0.0
     c1 = 0.0
     c2 = 0.0

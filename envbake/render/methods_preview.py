@@ -32,10 +32,12 @@ ROUGHNESS = 0.5
 
 
 @njit(**NJIT_PARALLEL)
-def _brute_force(normals, vx, vy, vz, alpha, dirs, omega, radiance):
+def _brute_force(normals, views, alphas, dirs, omega, radiance):
     out = np.zeros((normals.shape[0], 3))
     for p in prange(normals.shape[0]):
         nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
+        vx, vy, vz = views[p, 0], views[p, 1], views[p, 2]
+        alpha = alphas[p]
         NoV = max(nx * vx + ny * vy + nz * vz, 1e-4)
         for t in range(dirs.shape[0]):
             lx, ly, lz = dirs[t, 0], dirs[t, 1], dirs[t, 2]
@@ -52,15 +54,18 @@ def _brute_force(normals, vx, vy, vz, alpha, dirs, omega, radiance):
     return out
 
 
-def brute_force(env, normals, view, roughness):
-    """The definition summed over the source (area-reduced to BRUTE_FORCE_WIDTH): (N, 3)."""
-    width = min(BRUTE_FORCE_WIDTH, env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1])
-    img = env.latlong(width)
+def brute_force(env, normals, view, roughness, width=BRUTE_FORCE_WIDTH):
+    """The definition summed over the source (area-reduced to `width`, None: the source's own
+    latlong width) at normals (N, 3), views (3,) or (N, 3) and roughness (scalar or (N,)): (N, 3)."""
+    full = env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1]
+    img = env.latlong(full if width is None else min(width, full))
     h, w = img.shape[:2]
     dirs = np.ascontiguousarray(latlong_directions(w, h).reshape(-1, 3), np.float64)
     omega = np.ascontiguousarray(np.broadcast_to(latlong_solid_angles(w, h)[:, None], (h, w)).reshape(-1), np.float64)
-    return _brute_force(np.ascontiguousarray(normals, np.float64), *map(float, view),
-                        roughness * roughness, dirs, omega,
+    normals = np.ascontiguousarray(normals, np.float64)
+    views = np.ascontiguousarray(np.broadcast_to(np.asarray(view, np.float64), normals.shape))
+    alphas = np.ascontiguousarray(np.broadcast_to(np.asarray(roughness, np.float64) ** 2, normals.shape[:1]))
+    return _brute_force(normals, views, alphas, dirs, omega,
                         np.ascontiguousarray(img.reshape(-1, 3), np.float64))
 
 
