@@ -26,6 +26,8 @@ ROUGHNESS_BANDS = ((0.1, 0.3), (0.3, 0.6), (0.6, 1.0))
 METHODS = (("split-sum", None), ("dominant", None), ("multitap", 2), ("multitap", 3),
            ("multitap", 4))
 PER_BAND = 96
+SAME = 1e-5        # relative: the table's weights are stored to 6 digits, so where it holds the
+                   # dominant direction its lookup is dominant's times (1 +- 1e-6)
 
 
 def method_name(method, taps):
@@ -109,13 +111,13 @@ def run(paths, out):
     tapped = [m for m in METHODS if m[0] == "multitap"]
     ratio = {m: np.array([e[m] / e[dominant] for e in per_hdri.values()]) for m in tapped}
     names = list(per_hdri)
-    wins = sum(int((ratio[m] <= 1.0).sum()) for m in tapped)
+    wins = sum(int((ratio[m] <= 1.0 + SAME).sum()) for m in tapped)
     cells_total = sum(ratio[m].size for m in tapped)
     out()
     out(f"**Never worse than dominant**: multitap at most dominant's error in {wins} of "
         f"{cells_total} (K, band, HDRI) cells ({len(tapped)} K x {nb * rb} bands x {len(paths)} "
         "HDRIs). The worst HDRI per band, multitap / dominant (1.000: the table holds the "
-        "dominant direction there, the same lookup):")
+        "dominant direction there, the same lookup to the weights' six digits):")
     out()
     out(f"| K | {' | '.join(band_names())} |")
     out("|---|" + "---:|" * (nb * rb))

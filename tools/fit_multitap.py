@@ -34,12 +34,12 @@ def _stored(folder, K):
 
 
 def _nodes_to_remeasure(record):
-    """The kept node with the largest validation ratio and the fallen-back node with the
-    smallest: the two decisions nearest the margin."""
+    """The kept node with the largest validation ratio and the node the margin dropped with the
+    smallest: the two decisions of rule 1 nearest the margin."""
     worst = np.array([[np.inf if x is None else x for x in row] for row in record["validation"]["worst"]])
     keep = np.asarray(record["keep"], bool)
     kept = np.where(keep, worst, -np.inf)
-    dropped = np.where(~keep & np.isfinite(worst), worst, np.inf)
+    dropped = np.where(worst > 1 - record["validation"]["patch_margin"], worst, np.inf)
     return [tuple(int(a) for a in np.unravel_index(np.argmax(kept), kept.shape)),
             tuple(int(a) for a in np.unravel_index(np.argmin(dropped), dropped.shape))]
 
