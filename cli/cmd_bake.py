@@ -37,10 +37,14 @@ from .progress import level_progress
               help="Size of the LTC tables.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
-@click.option("--target", "engine", type=click.Choice(["babylon", "filament", "bevy"]), default=None,
+@click.option("--target", "engine", default=None, type=click.Choice([
+                  "babylon", "filament", "bevy",
+                  "cesium",
+              ]),
               help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
                    "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
-                   "NAME_specular.ktx2), in its frame, roughness mapping and pixel format.")
+                   "NAME_specular.ktx2), cesium (NAME_specular.ktx2 + NAME_sh.json + "
+                   "NAME_sh.js), in its frame, roughness mapping and pixel format.")
 @click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
               help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
                    "by default).")

@@ -26,7 +26,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, UsageError
-from ..io import images, sh_json
+from ..io import cesium_sh, images, sh_json
 from ..lighting.colour import luminance_weights
 from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
@@ -40,7 +40,11 @@ from ..pipeline.inputs import (GPU_CONTAINERS, extension, load_environment, read
 
 KINDS = ("specular", "irradiance", "sh", "lut")
 MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut",
-                  "babylon_env": "specular"}
+                  "babylon_env": "specular", "cesium_sh": "irradiance"}
+# engine files that are not cube maps, read into one (read_cube_file): Cesium's SH rows
+# evaluated as its shader does on a cube of this size
+FORMS = ("cesium_sh",)
+ENGINE_SH_SIZE = 32
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 # Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
@@ -92,6 +96,7 @@ class BakeFile:
     exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
     roughness: Optional[list] = None   # each level's perceptual roughness, as the manifest says
     frame: Optional[np.ndarray] = None # an engine target's frame F (engine = F @ envbake direction)
+    form: Optional[str] = None         # an engine's own form of the data (FORMS), else None
 
 
 # --------------------------------------------------------------------------- what the bake holds
@@ -120,7 +125,8 @@ def _manifest_files(folder, source):
                               bool(out.get("multiscatter", False)),
                               _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None,
                               _phong_of(out, path) if kind == "specular" else None,
-                              _roughness_of(out) if kind == "specular" else None, frame))
+                              _roughness_of(out) if kind == "specular" else None, frame,
+                              out["kind"] if out["kind"] in FORMS else None))
     if not files:
         raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
     return files
@@ -232,7 +238,20 @@ def read_face_levels(pattern):
     return levels, "gl"
 
 
+def cesium_sh_cube(path, size=ENGINE_SH_SIZE):
+    """Cesium's SH rows (NAME_sh.json) evaluated at every texel of a 'gl' cube as
+    czm_sphericalHarmonics does: max(0, c0 + c1 y + c2 z + c3 x + c4 xy + c5 yz
+    + c6 (3z^2 - 1) + c7 zx + c8 (x^2 - y^2))."""
+    c, _ = cesium_sh.read(path)
+    d = cube_directions(size).reshape(-1, 3)
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    terms = np.stack([np.ones_like(x), y, z, x, x * y, y * z, 3 * z * z - 1, z * x, x * x - y * y], 1)
+    return np.maximum(terms @ c, 0.0).reshape(6, size, size, 3).astype(np.float32)
+
+
 def read_cube_file(f):
+    if f.form == "cesium_sh":
+        return [cesium_sh_cube(f.path)], "gl"
     if "{face}" in f.path:
         return read_face_levels(f.path)
     return read_cube_levels(f.path, f.cube)

@@ -198,6 +198,9 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                          "(the default) or rgba32f (written as RGB32F)")
     if name == "filament" and cube_format == "rgba32f":
         cube_format = "rgb32f"
+    if name == "cesium" and cube_format not in (None, "rgba16f", "rgba32f"):
+        raise UsageError(f"--cube-format {cube_format}: Cesium's KTX2 loader reads uncompressed "
+                         "rgba16f (the default) or rgba32f")
     path = os.fspath(inputs[0])
     stem = input_stem(path)
     levels = targets.levels_for(target, size, levels)
@@ -218,7 +221,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     del env
     records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
                                          c.irradiance, chain[0],
-                                         cube_format, "zstd" if supercompress is None else supercompress)
+                                         cube_format, "zstd" if supercompress is None else supercompress,
+                                         source=path, window=c.window)
     for record in records:
         if record["kind"] in ("specular", "babylon_env"):
             record["roughness_per_level"] = roughness

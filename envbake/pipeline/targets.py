@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import UsageError
-from ..io import babylon_env, ktx1
+from ..io import babylon_env, cesium_sh, ktx1
 from ..io.atomic import write_bytes
 from ..lighting.roughness import level_roughness
 from ..lighting.specular import default_levels
@@ -66,6 +66,9 @@ TARGETS = {
                        "r11g11b10f"),
     "bevy": Target("bevy", ((1, 0, 0), (0, 1, 0), (0, 0, -1)),
                    "linear perceptual roughness, r = l/(L-1) (Bevy's radiance_level)", "rgb9e5"),
+    "cesium": Target("cesium", ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+                     "linear perceptual roughness, r = l/(L-1) (Cesium's lod = roughness x "
+                     "maximumMipmapLevel, L - 1)", "rgba16f"),
 }
 
 
@@ -101,7 +104,8 @@ def roughness_for(target, size, levels):
 def file_names(target, stem):
     return {"babylon": [f"{stem}.env", f"{stem}.dds"],
             "filament": [f"{stem}_ibl.ktx", f"{stem}_skybox.ktx"],
-            "bevy": [f"{stem}_diffuse.ktx2", f"{stem}_specular.ktx2"]}[target.name]
+            "bevy": [f"{stem}_diffuse.ktx2", f"{stem}_specular.ktx2"],
+            "cesium": [f"{stem}_specular.ktx2", f"{stem}_sh.json", f"{stem}_sh.js"]}[target.name]
 
 
 def filament_sh(irradiance):
@@ -115,11 +119,13 @@ def filament_sh_text(irradiance):
 
 
 def write_target_files(target, out_dir, stem, chain, irradiance_cube, sh_rows, skybox,
-                       cube_format=None, supercompress="zstd"):
+                       cube_format=None, supercompress="zstd", source=None, window=None):
     """Write the engine's files into out_dir; returns their manifest records."""
     names = file_names(target, stem)
     paths = [os.path.join(out_dir, n) for n in names]
     fmt = cube_format or target.cube_format
+    if target.name == "cesium":
+        return _write_cesium(names, paths, chain, sh_rows, fmt, source, window)
     if target.name == "babylon":
         polynomial = babylon_env.babylon_polynomial(sh_rows)
         write_bytes(paths[0], babylon_env.encode_env(chain, polynomial, BABYLON_LOD_SCALE, paths[0]))
@@ -152,3 +158,23 @@ def write_target_files(target, out_dir, stem, chain, irradiance_cube, sh_rows, s
             {"file": names[1], "kind": "specular", "container": "ktx2", "pixel_format": fmt,
              "supercompression": supercompress or "none", "face_size": chain[0].shape[1],
              "levels": len(chain), "loader": "EnvironmentMapLight.specular_map"}]
+
+
+def _write_cesium(names, paths, chain, sh_rows, fmt, source, window):
+    """NAME_specular.ktx2 (uncompressed, every level) and the SH as NAME_sh.json and NAME_sh.js."""
+    from .._version import __version__
+    write_cube(paths[0], [chain], fmt)
+    coefficients = filament_sh(sh_rows)          # czm_sphericalHarmonics: cmgen's pre-scaled SH
+    write_bytes(paths[1], cesium_sh.encode_json(coefficients, __version__, source, window).encode())
+    write_bytes(paths[2], cesium_sh.encode_module(coefficients, __version__, source,
+                                                  names[0]).encode())
+    return [{"file": names[0], "kind": "specular", "container": "ktx2", "pixel_format": fmt,
+             "supercompression": "none", "face_size": chain[0].shape[1], "levels": len(chain),
+             "loader": "ImageBasedLighting.specularEnvironmentMaps (loadKTX2)"},
+            {"file": names[1], "kind": "cesium_sh", "container": "json", "method": "sh",
+             "bands": 3, "window": window, "stores": "E/pi", "evaluates": cesium_sh.EVALUATES,
+             "sphericalHarmonicCoefficients": coefficients.tolist(),
+             "loader": "ImageBasedLighting.sphericalHarmonicCoefficients (9 Cartesian3)"},
+            {"file": names[2], "kind": "cesium_sh_module", "container": "js",
+             "exports": ["specularEnvironmentMaps", cesium_sh.KEY],
+             "note": "the rows of " + names[1] + ", and the cube's URL"}]
