@@ -40,11 +40,13 @@ from .progress import level_progress
 @click.option("--target", "engine", default=None, type=click.Choice([
                   "babylon", "filament", "bevy",
                   "cesium",
+                  "playcanvas",
               ]),
               help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
                    "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
                    "NAME_specular.ktx2), cesium (NAME_specular.ktx2 + NAME_sh.json + "
-                   "NAME_sh.js), in its frame, roughness mapping and pixel format.")
+                   "NAME_sh.js), playcanvas (NAME_envAtlas.png + NAME_skybox.png), in its "
+                   "frame, roughness mapping and pixel format.")
 @click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
               help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
                    "by default).")

@@ -9,7 +9,7 @@ References, all in the world frame of the source with the frame options given, n
 made with the baker's split, points, trees or samples (reference.py):
 - specular level 0: the source area-resampled onto the file's lattice (8 x 8 sub-samples a
   texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
-- irradiance: E/pi by direct clamped-cosine convolution of the source (harmonics.irradiance_at);
+- irradiance: E/pi by direct clamped-cosine sums over the source's texels (reference.py);
 - SH: the projection of the source; both rows compared through the irradiance they evaluate
   to at 6 x 16 x 16 directions, `radiance` as (A_l/pi) L_lm and `irradiance` as stored against
   (A_l/pi) w_l L_lm with the file's window;
@@ -26,12 +26,13 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, UsageError
-from ..io import cesium_sh, images, sh_json
+from ..io import cesium_sh, images, playcanvas_atlas, sh_json
 from ..lighting.colour import luminance_weights
-from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
+from ..lighting.harmonics import cosine_lobe, band_of, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
 from ..lighting.roughness import level_roughness
-from ..sphere.geometry import cube_directions, texel_directions
+from ..sphere.geometry import cube_directions, latlong_directions, texel_directions
+from ..sphere.resample import Source, to_cube, to_latlong
 from . import detection, reference
 from .measure import relative_errors, sample_texels, summarise
 from ..pipeline.baking import file_sha256
@@ -40,10 +41,13 @@ from ..pipeline.inputs import (GPU_CONTAINERS, extension, load_environment, read
 
 KINDS = ("specular", "irradiance", "sh", "lut")
 MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut",
-                  "babylon_env": "specular", "cesium_sh": "irradiance"}
-# engine files that are not cube maps, read into one (read_cube_file): Cesium's SH rows
-# evaluated as its shader does on a cube of this size
-FORMS = ("cesium_sh",)
+                  "babylon_env": "specular", "cesium_sh": "irradiance",
+                  "playcanvas_atlas": "specular", "playcanvas_skybox": "specular"}
+# engine files that are not cube maps: Cesium's SH rows, evaluated as its shader does on a
+# cube of ENGINE_SH_SIZE (read_cube_file); PlayCanvas's equirect RGBP atlas and skybox
+# (panorama_figures)
+FORMS = ("cesium_sh", "playcanvas_atlas", "playcanvas_skybox")
+PANORAMAS = ("playcanvas_atlas", "playcanvas_skybox")
 ENGINE_SH_SIZE = 32
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
@@ -292,7 +296,7 @@ class Reference:
         """E/pi at `dirs`: exact, or with sh = (bands, window) band-limited as an SH bake
         defines it, (A_l/pi) w_l L_lm of the source's projection."""
         if sh is None:
-            return irradiance_at(self.env, dirs).astype(np.float64)
+            return reference.irradiance(self._texels, dirs)
         bands, window = sh
         return sh_basis(bands, dirs) @ irradiance_coefficients(project(self.env, bands), window)
 
@@ -364,6 +368,72 @@ def lut_figures(f, table, single):
                         *summarise(errors), table.shape[0] * table.shape[1], "absolute")]
 
 
+def _panorama_texels(h, w, count, seed):
+    """Flat indices of `count` texels of an h x w panorama (all when count >= h w), sorted."""
+    if count >= h * w:
+        return np.arange(h * w)
+    return np.sort(np.random.default_rng(seed).choice(h * w, count, replace=False))
+
+
+def panorama_figures(f, ref, samples):
+    """Rows for PlayCanvas's envAtlas (every rect inside its seam, and the seams) or skybox:
+    each texel of a panorama (u, v) holds PlayCanvas direction PANORAMA_FRAME e(u, v), in the
+    target's frame. Level 0 and its mips against the source's area average over the texel's
+    (u, v) footprint (8 x 8 sub-samples), GGX level l against P at alpha = (2l/11)^2 (1 at
+    l = 6), the ambient rect against exact E/pi; each reference through the file's own 8-bit
+    RGBP (and its clamp at 64), so the rows measure the baker, not the format."""
+    pa = playcanvas_atlas
+    turn = np.asarray(pa.PANORAMA_FRAME, float)
+    env = ref.env
+    panorama = Source(env.kind, env.pixels, env.lattice, turn.T @ env.frame)
+    if f.form == "playcanvas_skybox":
+        parts = [(0, "0", pa.read_rgbp_png(f.path), None)]
+    else:
+        atlas = pa.read_atlas(f.path)
+        parts = ([(0, "0" + (f", mip {m}" if m else ""), p, None)
+                  for m, p in enumerate(atlas["shiny"])]
+                 + [(l, f"{pa.ggx_roughness(l):.3g}", atlas["ggx"][l], pa.ggx_roughness(l))
+                    for l in pa.GGX_LEVELS] + [(None, "E/pi (ambient)", atlas["ambient"], "E")])
+    rows = []
+    for seed, (level, label, values, what) in enumerate(parts):
+        h, w = values.shape[:2]
+        index = _panorama_texels(h, w, samples, seed)
+        if what is None:
+            expected = to_latlong(panorama, w, h, min_samples=reference.LEVEL0_SAMPLES).reshape(-1, 3)[index]
+        else:
+            dirs = latlong_directions(w, h).reshape(-1, 3)[index] @ turn.T
+            expected = ref.irradiance(dirs) if what == "E" else ref.specular(dirs, what * what)
+        expected = pa.rgbp_decode(pa.rgbp_encode(expected, warn=False))
+        rows.append(LevelFigure(f.name, "specular" if what != "E" else "irradiance", level, w, label,
+                                *summarise(relative_errors(values.reshape(-1, 3)[index].astype(np.float64),
+                                                           expected.astype(np.float64), ref.weights)),
+                                len(index)))
+    if f.form == "playcanvas_atlas":
+        rects = [*pa.SHINY, *pa.GGX.values(), pa.AMBIENT]
+        border = lambda a: np.concatenate([a[0], a[-1], a[1:-1, 0], a[1:-1, -1]])
+        got = np.concatenate([border(pa.rect_pixels(atlas["atlas"], r)) for r in rects])
+        want = np.concatenate([border(pa.with_seam(pa.rect_pixels(atlas["atlas"], r)[1:-1, 1:-1]))
+                               for r in rects])
+        rows.append(LevelFigure(f.name, "seams", None, pa.SIZE, "seams continue the rects",
+                                *summarise(relative_errors(got.astype(np.float64),
+                                                           want.astype(np.float64), ref.weights)),
+                                len(got)))
+    return rows, lambda: _panorama_conventions(f, parts[0][2], ref, samples)
+
+
+def _panorama_conventions(f, level0, ref, samples):
+    """Findings for a panorama file: its level 0 as a cube, through cube_conventions, against
+    a reference clamped as RGBP clamps (a sun's 64 would otherwise read as a scale)."""
+    import copy
+    turn = np.asarray(playcanvas_atlas.PANORAMA_FRAME, float)
+    cube = to_cube(Source("latlong", np.ascontiguousarray(level0, np.float32), "gl", turn), 64)
+    clamped = copy.copy(ref)
+    clamped.level0_cube = lambda n, lattice: np.minimum(ref.level0_cube(n, lattice),
+                                                        playcanvas_atlas.RGBP_MAX)
+    as_cube = BakeFile(f.path, f.name, "specular", frame=f.frame)
+    return detection.cube_conventions(as_cube, [cube], "gl", clamped, samples)
+
+
 # --------------------------------------------------------------------------- the check
 
 def _load_in_frame(source, frame, load_options):
@@ -396,7 +466,9 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
             conventions = lambda: detection.lut_conventions(f.name, table, single)
         else:
             ref = ref or Reference(_load_in_frame(source, f.frame, load_options))
-            if f.kind == "sh":
+            if f.form in PANORAMAS:
+                rows, conventions = panorama_figures(f, ref, samples)
+            elif f.kind == "sh":
                 rows, conventions = sh_figures(f, ref)
             else:
                 levels, lattice = read_cube_file(f)

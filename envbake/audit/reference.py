@@ -18,6 +18,9 @@ the baker computes them: no hot/residual split, no points, trees, splats or samp
   (lobe_width), so a source is summed at full resolution for the narrow lobes. The sum is
   lighting/specular.py's lobe_sum kernel (tested against tests/naive.py's
   prefilter_brute_force); nothing else of the baker is used.
+- Exact irradiance: E/pi = (1/pi) sum_j L_j omega_j (n.w_j)+ over the same texels (those
+  under 1/16 of the widest lobe), in numpy; the baker's own convolution
+  (harmonics.irradiance_at) reduces the source to 64 a face first and is not used here.
 """
 import math
 
@@ -105,3 +108,15 @@ def specular(texels, dirs, alpha, exponent=0):
     src_dirs, energy = texels.points_for(alpha, exponent)
     return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, energy, alpha,
                       float(exponent))
+
+
+def irradiance(texels, dirs):
+    """Exact E/pi at world directions `dirs` (K, 3): the clamped-cosine sum over the source's
+    texels (the level points_for gives the widest GGX lobe)."""
+    src_dirs, energy = texels.points_for(1.0)
+    dirs = np.asarray(dirs, np.float64).reshape(-1, 3)
+    out = np.empty((dirs.shape[0], 3))
+    for start in range(0, dirs.shape[0], 256):
+        cosine = np.maximum(dirs[start:start + 256] @ src_dirs, 0.0)
+        out[start:start + 256] = cosine @ energy[:3].T / math.pi
+    return out

@@ -358,15 +358,36 @@ def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stac
     return h0, h1, h2
 
 
+@njit(**NJIT)
+def _sampled_at(rx, ry, rz, s_dirs, s_nol, wsum, s_lod, pyr, offsets, sizes, n_dirs, n_energy,
+                n_cos_open, n_first, n_last, top, stack, alpha, exponent):
+    """P(r) of a sampled level: the residual's samples in r's tangent frame plus the hot
+    points' part (the module docstring's P_res + L_hot)."""
+    t, b = tangent_frame(rx, ry, rz)
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    for k in range(s_dirs.shape[0]):
+        lx = t[0] * s_dirs[k, 0] + b[0] * s_dirs[k, 1] + rx * s_dirs[k, 2]
+        ly = t[1] * s_dirs[k, 0] + b[1] * s_dirs[k, 1] + ry * s_dirs[k, 2]
+        lz = t[2] * s_dirs[k, 0] + b[2] * s_dirs[k, 1] + rz * s_dirs[k, 2]
+        cr, cg, cb = sample_cube_trilinear(pyr, offsets, sizes, s_lod[k], lx, ly, lz)
+        a0 += cr * s_nol[k]
+        a1 += cg * s_nol[k]
+        a2 += cb * s_nol[k]
+    h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
+                         stack, alpha, exponent)
+    return a0 / wsum + h0, a1 / wsum + h1, a2 / wsum + h2
+
+
 @njit(**NJIT_PARALLEL)
 def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
                      n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha,
                      exponent):
     nf = face1 - face0
     out = np.empty((nf, n, n, 3), np.float32)
-    nsamples = s_dirs.shape[0]
     wsum = 0.0
-    for k in range(nsamples):
+    for k in range(s_dirs.shape[0]):
         wsum += s_nol[k]
     for fj in prange(nf * n):
         face = face0 + fj // n
@@ -374,23 +395,25 @@ def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offset
         stack = np.empty(stack_size, np.int64)
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
-            t, b = tangent_frame(rx, ry, rz)
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            for k in range(nsamples):
-                lx = t[0] * s_dirs[k, 0] + b[0] * s_dirs[k, 1] + rx * s_dirs[k, 2]
-                ly = t[1] * s_dirs[k, 0] + b[1] * s_dirs[k, 1] + ry * s_dirs[k, 2]
-                lz = t[2] * s_dirs[k, 0] + b[2] * s_dirs[k, 1] + rz * s_dirs[k, 2]
-                cr, cg, cb = sample_cube_trilinear(pyr, offsets, sizes, s_lod[k], lx, ly, lz)
-                a0 += cr * s_nol[k]
-                a1 += cg * s_nol[k]
-                a2 += cb * s_nol[k]
-            h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
-                                 stack, alpha, exponent)
-            out[fj // n, j, i, 0] = a0 / wsum + h0
-            out[fj // n, j, i, 1] = a1 / wsum + h1
-            out[fj // n, j, i, 2] = a2 / wsum + h2
+            out[fj // n, j, i, 0], out[fj // n, j, i, 1], out[fj // n, j, i, 2] = _sampled_at(
+                rx, ry, rz, s_dirs, s_nol, wsum, s_lod, pyr, offsets, sizes, n_dirs, n_energy,
+                n_cos_open, n_first, n_last, top, stack, alpha, exponent)
+    return out
+
+
+@njit(**NJIT_PARALLEL)
+def _prefilter_at(dirs, s_dirs, s_nol, s_lod, pyr, offsets, sizes, n_dirs, n_energy, n_cos_open,
+                  n_first, n_last, top, stack_size, alpha, exponent):
+    """_prefilter_faces at given directions (K, 3) instead of a cube's texels: (K, 3)."""
+    out = np.empty((dirs.shape[0], 3))
+    wsum = 0.0
+    for k in range(s_dirs.shape[0]):
+        wsum += s_nol[k]
+    for p in prange(dirs.shape[0]):
+        stack = np.empty(stack_size, np.int64)
+        out[p, 0], out[p, 1], out[p, 2] = _sampled_at(
+            dirs[p, 0], dirs[p, 1], dirs[p, 2], s_dirs, s_nol, wsum, s_lod, pyr, offsets, sizes,
+            n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack, alpha, exponent)
     return out
 
 
@@ -676,6 +699,40 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
         chain.append(accurate_level(split, max(1, size >> level), lattice, r * r,
                                     samples, source_size, pyr, progress, level))
     return chain
+
+
+def prefilter_directions(env, levels, size=SPECULAR_SIZE, samples=None, source_size=None,
+                         clamp=None, progress=None):
+    """P(r) at given world directions instead of a cube's texels, for an engine whose map is
+    not a cube (PlayCanvas's equirect atlas): `levels` a list of (directions (K, 3), perceptual
+    roughness > 0); returns a list of (K, 3) float32. Each level is computed as
+    prefilter_environment computes a level of a chain whose face has about as many texels
+    (6 n^2 = K) and whose level 0 is `size`: direct sums for wide lobes, sampling plus the hot
+    points for narrow ones. progress(level, 1, 1) after each."""
+    _, samples, source_size = check_prefilter_options(env, size, 1, samples, source_size)
+    split = split_environment(env, size, source_size, clamp)
+    pyr = pad_pyramid(split.pyramid)
+    out = []
+    for level, (dirs, roughness) in enumerate(levels):
+        if not roughness > 0:
+            raise ValueError("prefilter_directions computes lobes (roughness > 0); level 0 is "
+                             "the environment resampled")
+        alpha = roughness * roughness
+        dirs = np.ascontiguousarray(np.asarray(dirs, np.float64).reshape(-1, 3))
+        n = max(1, int(round(math.sqrt(dirs.shape[0] / 6.0))))
+        direct, m = level_method(n, alpha, source_size)
+        if direct:
+            src_dirs, src = split.mip_points(direct_mip_size(n, m, split.full.shape[1]))
+            values = _direct_at(dirs, src_dirs, src, alpha, 0.0)
+        else:
+            s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size,
+                                              float(len(split.pyramid) - 1))
+            values = _prefilter_at(dirs, s_dirs, s_nol, s_lod, *pyr, *split.hot_tree(alpha),
+                                   alpha, 0.0)
+        out.append(values.astype(np.float32))
+        if progress:
+            progress(level, 1, 1)
+    return out
 
 
 def chain_description(levels, lobe="ggx", exponents=None, size=SPECULAR_SIZE):

@@ -198,6 +198,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                          "(the default) or rgba32f (written as RGB32F)")
     if name == "filament" and cube_format == "rgba32f":
         cube_format = "rgb32f"
+    if name == "playcanvas":
+        _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size)
     if name == "cesium" and cube_format not in (None, "rgba16f", "rgba32f"):
         raise UsageError(f"--cube-format {cube_format}: Cesium's KTX2 loader reads uncompressed "
                          "rgba16f (the default) or rgba32f")
@@ -215,6 +217,11 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     source = _source_record(path, env)
     c = sh(env, bands=bands, window=window, strength=strength)
     callback = (lambda level, done, total: progress(path, level, done, total)) if progress else None
+    if name == "playcanvas":
+        records = targets.write_playcanvas(env, out_dir, stem, samples=samples,
+                                           source_size=source_size, clamp=clamp, progress=callback)
+        return _target_manifest(out_dir, name, target, levels, frame, rotate, up, mirror,
+                                output_space, source, path, c, bands, records, roughness)
     chain = prefilter(env, size=size, levels=levels, samples=samples, source_size=source_size,
                       clamp=clamp, progress=callback, roughness=roughness)
     irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
@@ -224,11 +231,31 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                                          cube_format, "zstd" if supercompress is None else supercompress,
                                          source=path, window=c.window)
     for record in records:
-        if record["kind"] in ("specular", "babylon_env"):
-            record["roughness_per_level"] = roughness
-            record["alpha_per_level"] = [r * r for r in roughness]
         if record["kind"] == "irradiance":
             record.update(method="sh", bands=bands, window=c.window)
+    return _target_manifest(out_dir, name, target, levels, frame, rotate, up, mirror,
+                            output_space, source, path, c, bands, records, roughness)
+
+
+def _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size):
+    fixed = [("--size", size != SPECULAR_SIZE), ("--cube-format", cube_format is not None),
+             ("--irradiance-size", irradiance_size != IRRADIANCE_SIZE)]
+    for name, given in fixed:
+        if given:
+            raise UsageError(f"{name} does not go with --target playcanvas: its envAtlas is one "
+                             "512 x 512 RGBP PNG whose rects PlayCanvas's shaders fix")
+    if window != "auto" or strength is not None:
+        raise UsageError("--window/--strength do not go with --target playcanvas: the envAtlas's "
+                         "ambient rect holds exact E/pi, not SH")
+
+
+def _target_manifest(out_dir, name, target, levels, frame, rotate, up, mirror, output_space,
+                     source, path, c, bands, records, roughness):
+    """manifest.json of a target bake, written last; returns it."""
+    for record in records:
+        if record["kind"] in ("specular", "babylon_env", "playcanvas_atlas"):
+            record["roughness_per_level"] = roughness
+            record["alpha_per_level"] = [r * r for r in roughness]
     colour_space = colour.canonical_name(output_space)
     manifest = {
         "envbake": __version__,
@@ -236,8 +263,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                    "frame_meaning": "engine direction = frame @ envbake world direction",
                    "roughness_mapping": target.mapping, "levels": levels},
         "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror),
-                            world=f"{name}'s: engine direction = target.frame @ envbake's "
-                                  "(right-handed, +Y up) direction; cube faces as below, in it",
+                            world=target.world or f"{name}'s: engine direction = target.frame @ "
+                                  "envbake's (right-handed, +Y up) direction; cube faces as below, in it",
                             specular=f"level l of {levels}: {target.mapping}; n = v = r; GGX "
                                      "D(h) (r.l) weighted mean of the radiance"),
         "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import UsageError
-from ..io import babylon_env, cesium_sh, ktx1
+from ..io import babylon_env, cesium_sh, ktx1, playcanvas_atlas
 from ..io.atomic import write_bytes
 from ..lighting.roughness import level_roughness
 from ..lighting.specular import default_levels
@@ -55,6 +55,7 @@ class Target:
     frame: tuple             # rows of F: engine direction = F @ envbake direction
     mapping: str             # in words, for the manifest
     cube_format: str
+    world: str = ""          # the engine's world in words, when `frame` alone does not say it
 
 
 TARGETS = {
@@ -68,7 +69,19 @@ TARGETS = {
                    "linear perceptual roughness, r = l/(L-1) (Bevy's radiance_level)", "rgb9e5"),
     "cesium": Target("cesium", ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
                      "linear perceptual roughness, r = l/(L-1) (Cesium's lod = roughness x "
-                     "maximumMipmapLevel, L - 1)", "rgba16f"),
+                     "maximumMipmapLevel, L - 1)", "rgba16f",
+                     "CesiumJS looks the cube and the SH up at yUpToZUp x (the direction in a "
+                     "model's reference frame, Z up; Model.js): the files are in envbake's frame "
+                     "with +Y the reference frame's up (+Z), -Z its +Y (north, in an "
+                     "east-north-up frame), +X its +X (east)"),
+    "playcanvas": Target("playcanvas", playcanvas_atlas.PANORAMA_FRAME,
+                         "PlayCanvas's envAtlas: level 0 unfiltered (and its mips), GGX level l = "
+                         "1..6 at roughness 2l/11 (specularPower 2048 >> 2l; 1 at l = 6), read at "
+                         "level 5 (1 - gloss)", "rgbp",
+                         "PlayCanvas's world (right-handed, +Y up) is envbake's turned 180 degrees "
+                         "about +Y; each rect of the envAtlas is a panorama whose texel (u, v), "
+                         "envbake's latlong direction e, is PlayCanvas's direction "
+                         "(-e.x, e.y, -e.z)"),
 }
 
 
@@ -79,7 +92,13 @@ def target_for(name):
 
 
 def levels_for(target, size, levels=None):
-    """The chain's level count: Babylon.js reads every level down to 1 x 1."""
+    """The chain's level count: Babylon.js reads every level down to 1 x 1; PlayCanvas's
+    atlas holds level 0 and six GGX levels."""
+    if target.name == "playcanvas":
+        if levels not in (None, 7):
+            raise UsageError(f"--levels {levels}: PlayCanvas's envAtlas holds 7 levels (level 0 "
+                             "and GGX levels 1 to 6); leave --levels out")
+        return 7
     if target.name == "babylon":
         full = size.bit_length()
         if levels not in (None, full):
@@ -97,6 +116,8 @@ def roughness_for(target, size, levels):
             alpha = 2.0 ** (level / BABYLON_LOD_SCALE) / size
             out.append(math.sqrt(min(1.0, alpha)))
         return out
+    if target.name == "playcanvas":
+        return [0.0] + [playcanvas_atlas.ggx_roughness(level) for level in playcanvas_atlas.GGX_LEVELS]
     mapping = "filament" if target.name == "filament" else "envbake"
     return [level_roughness(mapping, level, levels) for level in range(levels)]
 
@@ -105,7 +126,8 @@ def file_names(target, stem):
     return {"babylon": [f"{stem}.env", f"{stem}.dds"],
             "filament": [f"{stem}_ibl.ktx", f"{stem}_skybox.ktx"],
             "bevy": [f"{stem}_diffuse.ktx2", f"{stem}_specular.ktx2"],
-            "cesium": [f"{stem}_specular.ktx2", f"{stem}_sh.json", f"{stem}_sh.js"]}[target.name]
+            "cesium": [f"{stem}_specular.ktx2", f"{stem}_sh.json", f"{stem}_sh.js"],
+            "playcanvas": [f"{stem}_envAtlas.png", f"{stem}_skybox.png"]}[target.name]
 
 
 def filament_sh(irradiance):
@@ -178,3 +200,58 @@ def _write_cesium(names, paths, chain, sh_rows, fmt, source, window):
             {"file": names[2], "kind": "cesium_sh_module", "container": "js",
              "exports": ["specularEnvironmentMaps", cesium_sh.KEY],
              "note": "the rows of " + names[1] + ", and the cube's URL"}]
+
+
+SKYBOX_MAX_WIDTH = 4096
+
+
+def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=None,
+                     progress=None):
+    """NAME_envAtlas.png and NAME_skybox.png of `env` (in PlayCanvas's frame); returns their
+    manifest records. Every texel at its own direction (io/playcanvas_atlas.py): level 0 and
+    its mips area-resampled from the source, the GGX levels by prefilter_directions, the
+    ambient rect exact E/pi (a direct cosine convolution, as PlayCanvas's own Lambert rect
+    estimates it), the seams continued; then RGBP."""
+    from ..lighting.harmonics import irradiance_at
+    from ..lighting.specular import LEVEL0_SAMPLES, prefilter_directions
+    from ..sphere.geometry import latlong_directions
+    from ..sphere.resample import Source, to_latlong
+    pa = playcanvas_atlas
+    turn = np.asarray(pa.PANORAMA_FRAME, float)         # PlayCanvas direction = turn @ panorama
+    panorama = Source(env.kind, env.pixels, env.lattice, turn.T @ env.frame)
+
+    def directions(rect):
+        w, h = pa.inner_size(rect)
+        return latlong_directions(w, h).reshape(-1, 3) @ turn.T
+
+    shiny = [to_latlong(panorama, *pa.inner_size(rect), min_samples=LEVEL0_SAMPLES)
+             for rect in pa.SHINY]
+    if progress:
+        progress(0, 1, 1)
+    lobes = prefilter_directions(
+        env, [(directions(pa.GGX[l]), pa.ggx_roughness(l)) for l in pa.GGX_LEVELS],
+        samples=samples, source_size=source_size, clamp=clamp,
+        progress=(lambda level, done, total: progress(level + 1, done, total)) if progress else None)
+    ggx = {l: values.reshape(pa.inner_size(pa.GGX[l])[::-1] + (3,))
+           for l, values in zip(pa.GGX_LEVELS, lobes)}
+    ambient = irradiance_at(env, directions(pa.AMBIENT)).reshape(pa.inner_size(pa.AMBIENT)[::-1] + (3,))
+    names = file_names(TARGETS["playcanvas"], stem)
+    atlas_path, sky_path = (os.path.join(out_dir, n) for n in names)
+    atlas = pa.assemble(shiny, ggx, ambient)
+    pa.write_rgbp_png(atlas_path, pa.rgbp_encode(atlas, atlas_path))
+    width = env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1]
+    width = min(SKYBOX_MAX_WIDTH, max(4, width // 2 * 2))
+    sky = to_latlong(panorama, width, min_samples=LEVEL0_SAMPLES)
+    pa.write_rgbp_png(sky_path, pa.rgbp_encode(sky, sky_path))
+    rects = {"level 0 and its mips 1..5": pa.SHINY, **{f"GGX level {l}": pa.GGX[l] for l in pa.GGX_LEVELS},
+             "ambient": pa.AMBIENT}
+    return [{"file": names[0], "kind": "playcanvas_atlas", "container": "png",
+             "pixel_format": "rgba8, RGBP (c = (rgb (8 - 7a))^2, at most 64)", "size": pa.SIZE,
+             "layout": "equirect rects (x, y, w, h), row 0 first, each with a one-texel seam "
+                       "continuing its panorama", "rects": rects,
+             "levels": 1 + len(pa.GGX_LEVELS), "ambient": "exact E/pi (direct cosine convolution)",
+             "loader": "scene.envAtlas = a texture asset of the PNG, {type: 'rgbp', mipmaps: false}"},
+            {"file": names[1], "kind": "playcanvas_skybox", "container": "png",
+             "pixel_format": "rgba8, RGBP", "size": [width, width // 2], "layout": "equirect",
+             "loader": "scene.skybox = EnvLighting.generateSkyboxCubemap(the texture, "
+                       "projection equirect)"}]

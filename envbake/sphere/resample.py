@@ -479,9 +479,10 @@ def from_openexr_latlong(img):
     return (top * (1 - ay) + bottom * ay).astype(np.float32)
 
 
-def to_latlong(env, width):
-    """Reproject an environment to a world-frame latlong `width` x `width/2`."""
+def to_latlong(env, width, height=None, min_samples=1):
+    """Reproject an environment to a world-frame latlong `width` x `height` (default width/2),
+    each texel the area average of its (u, v) footprint; min_samples as to_cube's."""
     dst_angle = 2 * math.pi / width
     *args, src_angle = _source_args(_reduced(env, dst_angle))
-    k = _supersampling(src_angle, dst_angle)
-    return _resample(*args, LATLONG, width, width // 2, k, 0, 1)[0]
+    k = max(min_samples, _supersampling(src_angle, dst_angle))
+    return _resample(*args, LATLONG, width, height or width // 2, k, 0, 1)[0]
