@@ -32,7 +32,7 @@ from ..lighting.harmonics import cosine_lobe, band_of, irradiance_coefficients, 
 from ..lighting.lut import brdf_lut, multiscatter_layout
 from ..lighting.roughness import level_roughness
 from ..sphere.geometry import cube_directions, latlong_directions, texel_directions
-from ..sphere.resample import Source, to_cube, to_latlong
+from ..sphere.resample import Source, downsample_latlong, to_cube
 from . import detection, reference
 from .measure import relative_errors, sample_texels, summarise
 from ..pipeline.baking import file_sha256
@@ -396,10 +396,19 @@ def panorama_figures(f, ref, samples):
                     for l in pa.GGX_LEVELS] + [(None, "E/pi (ambient)", atlas["ambient"], "E")])
     rows = []
     for seed, (level, label, values, what) in enumerate(parts):
+        # a latlong source in this frame at the panorama's size is its own level 0 (each texel
+        # the source texel's average over itself); wide panoramas are compared reduced
+        same = (env.kind == "latlong" and env.pixels.shape[:2] == values.shape[:2]
+                and np.array_equal(panorama.frame, np.eye(3)))
+        own = np.ascontiguousarray(env.pixels, np.float32) if same else None
+        while values.shape[1] > reference.PANORAMA_WIDTH and not values.shape[0] % 2:
+            values = downsample_latlong(np.ascontiguousarray(values, np.float32))
+            own = None if own is None else downsample_latlong(own)
+            label = f"{label} (at {values.shape[1]} wide)"
         h, w = values.shape[:2]
         index = _panorama_texels(h, w, samples, seed)
         if what is None:
-            expected = to_latlong(panorama, w, h, min_samples=reference.LEVEL0_SAMPLES).reshape(-1, 3)[index]
+            expected = (own if own is not None else reference.panorama_level0(panorama, w, h)).reshape(-1, 3)[index]
         else:
             dirs = latlong_directions(w, h).reshape(-1, 3)[index] @ turn.T
             expected = ref.irradiance(dirs) if what == "E" else ref.specular(dirs, what * what)

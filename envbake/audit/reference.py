@@ -28,15 +28,24 @@ import numpy as np
 
 from ..lighting.specular import _direct_at, lobe_width
 from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_directions, latlong_solid_angles
-from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
+from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube, to_latlong
 
 LEVEL0_SAMPLES = 8          # sub-samples a texel side of check's level 0
+PANORAMA_SAMPLES = 16       # ... of an engine's equirect level 0 (the baker's 8 x 8: 0.35% off
+                            # on the forest HDRI, 16 x 16: 0.11%)
+PANORAMA_WIDTH = 512        # wider panoramas are compared after exact 2 x 2 reductions
 TEXELS_PER_LOBE = 16.0      # source texels at most 1/16 of the lobe across
 
 
 def level0(env, n, lattice):
     """Specular level 0 of face n on `lattice`: the source's area average per texel."""
     return to_cube(env, n, lattice, min_samples=LEVEL0_SAMPLES)
+
+
+def panorama_level0(source, width, height):
+    """An equirect level 0 of width x height (envbake's latlong mapping of `source`'s world):
+    the source's area average over each texel's (u, v) footprint."""
+    return to_latlong(source, width, height, min_samples=PANORAMA_SAMPLES)
 
 
 class SourceTexels:

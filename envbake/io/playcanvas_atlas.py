@@ -20,7 +20,9 @@ and reads them (paths under build/playcanvas/src/ of npm playcanvas):
   PlayCanvas direction (-e.x, e.y, -e.z): PANORAMA_FRAME.
 - common/frag/encode.js, decode.js: RGBP. decode c = (rgb (8 - 7 a))^2, at most 64;
   encodeRGBP: g = sqrt(c), m = min(8, max(1, max(g))), a = ceil(255 (1 - (m - 1)/7))/255,
-  rgb = g/(8 - 7a), stored as bytes (rounded).
+  rgb = g/(8 - 7a), stored as bytes (rounded). Rounding a up makes 8 - 7a smaller than m,
+  which clips the largest channel (by up to 7/255 of its square root: 2% of c just above 1);
+  envbake rounds a down, so 8 - 7a >= m and nothing but the 8-bit rounding is lost.
 
 This module lays out, encodes and decodes; it computes no lighting.
 """
@@ -73,8 +75,9 @@ def with_seam(inner):
 
 
 def rgbp_encode(linear, target="RGBP image", warn=True):
-    """Linear RGB (..., 3) -> RGBP bytes (..., 4), PlayCanvas's encodeRGBP; values above 64
-    are clamped per channel, with one warning that counts them (unless warn is False)."""
+    """Linear RGB (..., 3) -> RGBP bytes (..., 4), PlayCanvas's encodeRGBP with a rounded down
+    (see above); values above 64 are clamped per channel, with one warning that counts them
+    (unless warn is False)."""
     c = np.maximum(np.asarray(linear, np.float64), 0.0)
     over = int((c > RGBP_MAX).sum())
     if over and warn:
@@ -82,7 +85,7 @@ def rgbp_encode(linear, target="RGBP image", warn=True):
                     target, over, RGBP_MAX)
     g = np.sqrt(np.minimum(c, RGBP_MAX))
     m = np.minimum(8.0, np.maximum(1.0, g.max(-1)))
-    a = np.ceil((1.0 - (m - 1.0) / 7.0) * 255.0 - 1e-9) / 255.0
+    a = np.floor((1.0 - (m - 1.0) / 7.0) * 255.0 + 1e-9) / 255.0
     out = np.empty(c.shape[:-1] + (4,), np.uint8)
     out[..., :3] = np.round(np.clip(g / (8.0 - 7.0 * a)[..., None], 0.0, 1.0) * 255.0)
     out[..., 3] = np.round(a * 255.0)

@@ -203,6 +203,10 @@ def _write_cesium(names, paths, chain, sh_rows, fmt, source, window):
 
 
 SKYBOX_MAX_WIDTH = 4096
+# sub-samples a texel side of the atlas's level 0 and its mips: a 510-wide panorama of a
+# 512-wide latlong beats against its grid, and 4 x 4 bilinear sub-samples are then 1% off
+# the area average on the forest HDRI (8 x 8: 0.35%, measured against 64 x 64)
+PANORAMA_SAMPLES = 8
 
 
 def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=None,
@@ -211,9 +215,10 @@ def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=N
     manifest records. Every texel at its own direction (io/playcanvas_atlas.py): level 0 and
     its mips area-resampled from the source, the GGX levels by prefilter_directions, the
     ambient rect exact E/pi (a direct cosine convolution, as PlayCanvas's own Lambert rect
-    estimates it), the seams continued; then RGBP."""
+    estimates it), the seams continued; then RGBP. The skybox: the source itself when it is
+    a latlong in this frame (at most SKYBOX_MAX_WIDTH wide), else resampled as `convert` does."""
     from ..lighting.harmonics import irradiance_at
-    from ..lighting.specular import LEVEL0_SAMPLES, prefilter_directions
+    from ..lighting.specular import prefilter_directions
     from ..sphere.geometry import latlong_directions
     from ..sphere.resample import Source, to_latlong
     pa = playcanvas_atlas
@@ -224,7 +229,7 @@ def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=N
         w, h = pa.inner_size(rect)
         return latlong_directions(w, h).reshape(-1, 3) @ turn.T
 
-    shiny = [to_latlong(panorama, *pa.inner_size(rect), min_samples=LEVEL0_SAMPLES)
+    shiny = [to_latlong(panorama, *pa.inner_size(rect), min_samples=PANORAMA_SAMPLES)
              for rect in pa.SHINY]
     if progress:
         progress(0, 1, 1)
@@ -241,7 +246,9 @@ def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=N
     pa.write_rgbp_png(atlas_path, pa.rgbp_encode(atlas, atlas_path))
     width = env.pixels.shape[1] if env.kind == "latlong" else 4 * env.pixels.shape[1]
     width = min(SKYBOX_MAX_WIDTH, max(4, width // 2 * 2))
-    sky = to_latlong(panorama, width, min_samples=LEVEL0_SAMPLES)
+    same = (env.kind == "latlong" and env.pixels.shape[1] == width
+            and np.array_equal(panorama.frame, np.eye(3)))
+    sky = env.pixels if same else to_latlong(panorama, width)
     pa.write_rgbp_png(sky_path, pa.rgbp_encode(sky, sky_path))
     rects = {"level 0 and its mips 1..5": pa.SHINY, **{f"GGX level {l}": pa.GGX[l] for l in pa.GGX_LEVELS},
              "ambient": pa.AMBIENT}
