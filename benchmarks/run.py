@@ -468,7 +468,8 @@ def main():
         ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
         *[(f"bake --target {t} 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, f"bake_{t}"),
                                            "--target", t], None)
-          for t in ("babylon", "filament", "bevy")],
+          for t in ("babylon", "filament", "bevy",
+                    "cesium", "playcanvas")],
         ("bake data_synthetic/* (array of 4)", [exe, "bake", *synthetic, "-o",
                                                 os.path.join(tmp, "bake_synthetic")], None),
         ("check bake 1024x512", [exe, "check", os.path.join(tmp, "warm"), "-s", sky], None),

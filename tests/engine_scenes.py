@@ -144,4 +144,4 @@ def preview_terms(data):
     top = lut[y0, x0] * (1 - ax) + lut[y0, x0 + 1] * ax
     bottom = lut[y0 + 1, x0] * (1 - ax) + lut[y0 + 1, x0 + 1] * ax
     return {"chain": chain, "irradiance": diffuse, "NoV": NoV, "roughness": roughness,
-            "lut": top * (1 - ay) + bottom * ay}
+            "lut": top * (1 - ay) + bottom * ay, "inside": lx * lx + ly * ly <= 1.0}

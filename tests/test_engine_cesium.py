@@ -70,7 +70,8 @@ def cesium_shading(terms):
     f_avg = f0 + (1.0 - f0) / 21.0
     fms_ems = fss_ess * f_avg * ems / (1.0 - f_avg * ems)
     colour = terms["chain"] * fss_ess + terms["irradiance"] * (fms_ems + (1.0 - fss_ess - fms_ems) * albedo)
-    return np.round(np.clip(pbr_neutral(colour), 0, 1) ** (1 / 2.2) * 255)
+    out = np.round(np.clip(pbr_neutral(colour), 0, 1) ** (1 / 2.2) * 255)
+    return np.where(terms["inside"][..., None], out, 0)           # the page's background: black
 
 
 def _module(rows, specular):

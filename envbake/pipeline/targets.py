@@ -1,4 +1,4 @@
-"""Engine targets: `bake --target babylon|filament|bevy` writes what each engine's own loader
+"""Engine targets: `bake --target babylon|filament|bevy|...` writes what each engine's own loader
 and shader expect, so the files render in it as they are. The facts, from each engine's source:
 
     +----------+-----------------+---------------------------+-----------------------------+
@@ -14,6 +14,11 @@ and shader expect, so the files render in it as they are. The facts, from each e
     | bevy     | z negated       | r_l = l/(L-1)             | NAME_diffuse.ktx2 (E/pi),   |
     |          | (cube lookups   |                           | NAME_specular.ktx2; rgb9e5  |
     |          | at (x, y, -z))  |                           | + Zstandard                 |
+    | cesium   | envbake's (Cesi-| r_l = l/(L-1) (lod = r    | NAME_specular.ktx2 (rgba16f)|
+    |          | um: yUpToZUp x  | (L - 1))                  | NAME_sh.json, NAME_sh.js    |
+    |          | reference frame)|                           | (pre-scaled E/pi SH)        |
+    | playcanv | turned 180 deg  | level 0, GGX l = 1..6 at  | NAME_envAtlas.png (512^2    |
+    | as       | about +Y        | r = 2l/11 (lod 5(1-gloss))| RGBP), NAME_skybox.png      |
     +----------+-----------------+---------------------------+-----------------------------+
 
 Babylon.js 9: pbrBlockReflection.fx takes lod = s log2(N alphaG) with alphaG = r^2 + 0.0005
@@ -26,7 +31,8 @@ coefficient times its basis constant, so sum sh_k P_k(n) = E/pi with P = 1, y, z
 vec3(N.xy, -N.z) / vec3(R.xy, -R.z), radiance_level = r * (textureNumLevels - 1), and
 multiplies the diffuse map by the diffuse colour (it holds E/pi, as glTF-IBL-Sampler's
 Lambertian output); bevy_image's ktx2.rs reads cube KTX2 (faceCount 6) with every level,
-Zstandard-supercompressed or not.
+Zstandard-supercompressed or not. CesiumJS and PlayCanvas: docs/engines.md (and
+io/cesium_sh.py, io/playcanvas_atlas.py).
 """
 import math
 import os
