@@ -24,6 +24,19 @@ def spot_environment(path, width=256):
     return path
 
 
+def engine_folder(tmp_path_factory, page, package, link):
+    """A served folder for an engine page: tests/browser/<page> as index.html, the npm
+    package (or a folder inside it) linked as `link`, and spot.hdr; (folder, hdr path)."""
+    import os
+    import shutil
+    from clients import node_package
+    folder = tmp_path_factory.mktemp(link)
+    here = os.path.dirname(os.path.abspath(__file__))
+    shutil.copy(os.path.join(here, "browser", page), folder / "index.html")
+    os.symlink(os.path.join(node_package(package[0]), *package[1:]), folder / link)
+    return folder, spot_environment(str(folder / "spot.hdr"))
+
+
 def srgb(linear):
     """The sRGB transfer function of clamp(linear, 0, 1)."""
     x = np.clip(linear, 0, 1)

@@ -15,8 +15,6 @@ sphere is compared, gold at roughness 1 included. A mirrored bake, a chain with 
 roughness per level (what cmgen, which Cesium's documentation points to, writes) and SH x pi
 must fail."""
 import json
-import os
-import shutil
 import urllib.parse
 
 import numpy as np
@@ -27,12 +25,10 @@ from envbake.pipeline.jobs import brdf_lut
 from envbake.render.preview import BakeData
 
 from browser_client import assert_clean, drive, png_pixels, save_png, serve
-from clients import node_package
 from conftest import invoke
-from engine_scenes import (GOLD, preview_terms, sphere_differences, sphere_discs, spheres_glb,
-                           spot_environment)
+from engine_scenes import (GOLD, engine_folder, preview_terms, sphere_differences, sphere_discs,
+                           spheres_glb)
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 CESIUM = "cesium"          # .ci/run installs cesium@1.145.0
 # mean |difference| over a sphere's inner disc, in 8-bit levels, every sphere. Measured
 # (docs/engines.md): at most 1.0; mirrored, Filament's mapping and SH x pi fail by far more.
@@ -81,13 +77,10 @@ def _module(rows, specular):
 
 @pytest.fixture(scope="module")
 def renders(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("cesium")
-    shutil.copy(os.path.join(HERE, "browser", "cesium_spheres.html"), folder / "index.html")
-    os.symlink(os.path.join(node_package(CESIUM), "Build", "Cesium"), folder / "cesium")
+    folder, hdr = engine_folder(tmp_path_factory, "cesium_spheres.html", [CESIUM, "Build", "Cesium"], "cesium")
     # Cesium turns a glTF's +Z (forward) to its +X and +Y (up) to its +Z: columns along the
     # glTF's +Z run along Cesium's +X, left to right in this view
     spheres_glb(str(folder / "spheres.glb"), column=(0, 0, 1))
-    hdr = spot_environment(str(folder / "spot.hdr"))
     bakes = {"target": ("--target", "cesium"), "mirrored": ("--target", "cesium", "--mirror", "x"),
              "filament": ("--target", "filament", "--rotate", 180)}
     for name, options in bakes.items():

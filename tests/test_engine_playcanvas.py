@@ -12,7 +12,6 @@ cube) are several percent off, envbake's are not; so the tolerance allows for Pl
 error, not envbake's."""
 import base64
 import json
-import os
 import shutil
 import urllib.parse
 
@@ -22,11 +21,9 @@ import pytest
 from envbake.io import playcanvas_atlas as pa
 
 from browser_client import assert_clean, drive, png_pixels, serve
-from clients import node_package
 from conftest import invoke
-from engine_scenes import sphere_differences, sphere_discs, spot_environment
+from engine_scenes import engine_folder, sphere_differences, sphere_discs
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 PLAYCANVAS = "playcanvas"          # .ci/run installs playcanvas@2.23.3
 # mean |difference| over a sphere's inner disc, in 8-bit levels, every sphere. Measured
 # (docs/engines.md): envbake's atlas against PlayCanvas's own at most 6.6 (the dielectric row
@@ -58,10 +55,7 @@ def check_rows(folder, source):
 
 @pytest.fixture(scope="module")
 def renders(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("playcanvas")
-    shutil.copy(os.path.join(HERE, "browser", "playcanvas_spheres.html"), folder / "index.html")
-    os.symlink(node_package(PLAYCANVAS), folder / "playcanvas")
-    hdr = spot_environment(str(folder / "spot.hdr"))
+    folder, hdr = engine_folder(tmp_path_factory, "playcanvas_spheres.html", [PLAYCANVAS], "playcanvas")
     r = invoke("bake", hdr, "-o", folder / "target", "--target", "playcanvas", "-q")
     assert r.exit_code == 0, r.stderr
     pa.write_rgbp_png(folder / "mirrored.png", mirrored(folder / "target" / "spot_envAtlas.png"))
