@@ -31,8 +31,8 @@ from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_direct
 from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube, to_latlong
 
 LEVEL0_SAMPLES = 8          # sub-samples a texel side of check's level 0
-PANORAMA_SAMPLES = 16       # ... of an engine's equirect level 0 (the baker's 8 x 8: 0.35% off
-                            # on the forest HDRI, 16 x 16: 0.11%)
+PANORAMA_SAMPLES = 16       # ... of an engine's equirect level 0, and PANORAMA_SPAN across its
+PANORAMA_SPAN = 4096        # width at least: twice the baker's (pipeline/targets.py)
 PANORAMA_WIDTH = 512        # wider panoramas are compared after exact 2 x 2 reductions
 TEXELS_PER_LOBE = 16.0      # source texels at most 1/16 of the lobe across
 
@@ -45,7 +45,8 @@ def level0(env, n, lattice):
 def panorama_level0(source, width, height):
     """An equirect level 0 of width x height (envbake's latlong mapping of `source`'s world):
     the source's area average over each texel's (u, v) footprint."""
-    return to_latlong(source, width, height, min_samples=PANORAMA_SAMPLES)
+    return to_latlong(source, width, height,
+                      min_samples=max(PANORAMA_SAMPLES, -(-PANORAMA_SPAN // width)))
 
 
 class SourceTexels:

@@ -274,7 +274,9 @@ def _target_manifest(out_dir, name, target, levels, frame, rotate, up, mirror, o
                      "window": c.window,
                      "coefficients": [{"radiance": c.radiance.tolist(),
                                        "irradiance": c.irradiance.tolist()}],
-                     "note": "in the engine's frame; carried in the engine's files"}] + records,
+                     "note": "in the engine's frame; " + ("not in the engine's files (its ambient "
+                                                          "is a map)" if name == "playcanvas" else
+                                                          "carried in the engine's files")}] + records,
     }
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())

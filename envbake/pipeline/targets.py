@@ -209,10 +209,17 @@ def _write_cesium(names, paths, chain, sh_rows, fmt, source, window):
 
 
 SKYBOX_MAX_WIDTH = 4096
-# sub-samples a texel side of the atlas's level 0 and its mips: a 510-wide panorama of a
-# 512-wide latlong beats against its grid, and 4 x 4 bilinear sub-samples are then 1% off
-# the area average on the forest HDRI (8 x 8: 0.35%, measured against 64 x 64)
+# sub-samples a texel side of the atlas's level 0 and its mips, at least PANORAMA_SAMPLES and
+# PANORAMA_SPAN across the panorama's width: a 510-wide panorama of a 512-wide latlong beats
+# against its grid (4 x 4 bilinear sub-samples are 1% off the converged average on the forest
+# HDRI, 8 x 8 0.35%), and the small mips need many more (a 30 x 14 mip of esplanade: 8 x 8
+# 11% off, 35 x 35 0.5%, 70 x 70 0.1%)
 PANORAMA_SAMPLES = 8
+PANORAMA_SPAN = 2048
+
+
+def panorama_samples(width, least=PANORAMA_SAMPLES, span=PANORAMA_SPAN):
+    return max(least, -(-span // width))
 
 
 def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=None,
@@ -235,8 +242,8 @@ def write_playcanvas(env, out_dir, stem, samples=None, source_size=None, clamp=N
         w, h = pa.inner_size(rect)
         return latlong_directions(w, h).reshape(-1, 3) @ turn.T
 
-    shiny = [to_latlong(panorama, *pa.inner_size(rect), min_samples=PANORAMA_SAMPLES)
-             for rect in pa.SHINY]
+    shiny = [to_latlong(panorama, *pa.inner_size(rect),
+                        min_samples=panorama_samples(pa.inner_size(rect)[0])) for rect in pa.SHINY]
     if progress:
         progress(0, 1, 1)
     lobes = prefilter_directions(
