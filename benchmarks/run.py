@@ -468,7 +468,7 @@ def main():
         ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
         *[(f"bake --target {t} 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, f"bake_{t}"),
                                            "--target", t], None)
-          for t in ("babylon", "filament", "bevy")],
+          for t in ("babylon", "filament", "bevy", "cesium", "playcanvas")],
         ("bake --target gltf 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake_gltf.glb"),
                                          "--target", "gltf"], None),
         ("bake data_synthetic/* (array of 4)", [exe, "bake", *synthetic, "-o",

@@ -40,12 +40,14 @@ from .progress import level_progress
               help="Size of the LTC tables.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
-@click.option("--target", "engine", type=click.Choice(["babylon", "filament", "bevy", "gltf"]),
-              default=None,
+@click.option("--target", "engine", default=None, type=click.Choice(
+                  ["babylon", "filament", "bevy", "gltf", "cesium", "playcanvas"]),
               help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
                    "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
-                   "NAME_specular.ktx2), in its frame, roughness mapping and pixel format; "
-                   "gltf: -o OUT.glb|.gltf with an EXT_lights_image_based light.")
+                   "NAME_specular.ktx2), cesium (NAME_specular.ktx2 + NAME_sh.json + "
+                   "NAME_sh.js), playcanvas (NAME_envAtlas.png + NAME_skybox.png), in its "
+                   "frame, roughness mapping and pixel format; gltf: -o OUT.glb|.gltf with an "
+                   "EXT_lights_image_based light.")
 @click.option("--into", "into", default=None, type=click.Path(dir_okay=False),
               help="--target gltf: add the light to a copy of this .glb/.gltf model (its "
                    "scenes refer to it; nothing else changed).")

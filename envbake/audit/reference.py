@@ -18,6 +18,9 @@ the baker computes them: no hot/residual split, no points, trees, splats or samp
   (lobe_width), so a source is summed at full resolution for the narrow lobes. The sum is
   lighting/specular.py's lobe_sum kernel (tested against tests/naive.py's
   prefilter_brute_force); nothing else of the baker is used.
+- Exact irradiance: E/pi = (1/pi) sum_j L_j omega_j (n.w_j)+ over the same texels (those
+  under 1/16 of the widest lobe), in numpy; the baker's own convolution
+  (harmonics.irradiance_at) reduces the source to 64 a face first and is not used here.
 """
 import math
 
@@ -25,15 +28,25 @@ import numpy as np
 
 from ..lighting.specular import direct_at, lobe_width
 from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_directions, latlong_solid_angles
-from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
+from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube, to_latlong
 
 LEVEL0_SAMPLES = 8          # sub-samples a texel side of check's level 0
+PANORAMA_SAMPLES = 16       # ... of an engine's equirect level 0, and PANORAMA_SPAN across its
+PANORAMA_SPAN = 4096        # width at least: twice the baker's (pipeline/targets.py)
+PANORAMA_WIDTH = 512        # wider panoramas are compared after exact 2 x 2 reductions
 TEXELS_PER_LOBE = 16.0      # source texels at most 1/16 of the lobe across
 
 
 def level0(env, n, lattice):
     """Specular level 0 of face n on `lattice`: the source's area average per texel."""
     return to_cube(env, n, lattice, min_samples=LEVEL0_SAMPLES)
+
+
+def panorama_level0(source, width, height):
+    """An equirect level 0 of width x height (envbake's latlong mapping of `source`'s world):
+    the source's area average over each texel's (u, v) footprint."""
+    return to_latlong(source, width, height,
+                      min_samples=max(PANORAMA_SAMPLES, -(-PANORAMA_SPAN // width)))
 
 
 class SourceTexels:
@@ -104,3 +117,15 @@ def specular(texels, dirs, alpha, exponent=0):
     GGX's lobe at alpha, or with exponent n > 0 Phong's (r.l)+^n (SPEC.md, --lobe phong)."""
     src_dirs, energy = texels.points_for(alpha, exponent)
     return direct_at(dirs, src_dirs, energy, alpha, exponent)
+
+
+def irradiance(texels, dirs):
+    """Exact E/pi at world directions `dirs` (K, 3): the clamped-cosine sum over the source's
+    texels (the level points_for gives the widest GGX lobe)."""
+    src_dirs, energy = texels.points_for(1.0)
+    dirs = np.asarray(dirs, np.float64).reshape(-1, 3)
+    out = np.empty((dirs.shape[0], 3))
+    for start in range(0, dirs.shape[0], 256):
+        cosine = np.maximum(dirs[start:start + 256] @ src_dirs, 0.0)
+        out[start:start + 256] = cosine @ energy[:3].T / math.pi
+    return out

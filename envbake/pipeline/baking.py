@@ -213,6 +213,11 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     if name == "gltf" and cube_format is not None:
         raise UsageError(f"--cube-format {cube_format}: a glTF light's faces are RGBD PNGs; "
                          "leave --cube-format out")
+    if name == "playcanvas":
+        _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size)
+    if name == "cesium" and cube_format not in (None, "rgba16f", "rgba32f"):
+        raise UsageError(f"--cube-format {cube_format}: Cesium's KTX2 loader reads uncompressed "
+                         "rgba16f (the default) or rgba32f")
     path = os.fspath(inputs[0])
     stem = input_stem(path)
     levels = targets.levels_for(target, size, levels)
@@ -233,6 +238,14 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     source = _source_record(path, env)
     c = sh(env, bands=bands, window=window, strength=strength)
     callback = (lambda level, done, total: progress(path, level, done, total)) if progress else None
+    if name == "playcanvas":
+        os.makedirs(out_dir, exist_ok=True)
+        records = targets.write_playcanvas(env, out_dir, stem, samples=samples,
+                                           source_size=source_size, clamp=clamp, progress=callback)
+        manifest = _target_manifest(name, target, levels, frame, rotate, up, mirror,
+                                    output_space, source, path, c, bands, records, roughness)
+        _write_manifest(out_dir, manifest)
+        return manifest
     chain = prefilter(env, size=size, levels=levels, samples=samples, source_size=source_size,
                       clamp=clamp, progress=callback, roughness=roughness)
     irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
@@ -243,13 +256,40 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
         os.makedirs(out_dir, exist_ok=True)
         records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
                                              c.irradiance, chain[0], cube_format,
-                                             "zstd" if supercompress is None else supercompress)
+                                             "zstd" if supercompress is None else supercompress,
+                                             source=path, window=c.window)
     for record in records:
-        if record["kind"] in ("specular", "babylon_env", "gltf_light"):
-            record["roughness_per_level"] = roughness
-            record["alpha_per_level"] = [r * r for r in roughness]
         if record["kind"] == "irradiance":
             record.update(method="sh", bands=bands, window=c.window)
+    manifest = _target_manifest(name, target, levels, frame, rotate, up, mirror, output_space,
+                                source, path, c, bands, records, roughness)
+    if name == "gltf":      # the manifest goes inside the light (gltf_target.py)
+        gltf_target.write(out_dir, model, stem, chain, c.irradiance, target.convention,
+                          json.loads(json.dumps(manifest, default=_json_default)))
+    else:
+        _write_manifest(out_dir, manifest)
+    return manifest
+
+
+def _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size):
+    fixed = [("--size", size != SPECULAR_SIZE), ("--cube-format", cube_format is not None),
+             ("--irradiance-size", irradiance_size != IRRADIANCE_SIZE)]
+    for name, given in fixed:
+        if given:
+            raise UsageError(f"{name} does not go with --target playcanvas: its envAtlas is one "
+                             "512 x 512 RGBP PNG whose rects PlayCanvas's shaders fix")
+    if window != "auto" or strength is not None:
+        raise UsageError("--window/--strength do not go with --target playcanvas: the envAtlas's "
+                         "ambient rect holds exact E/pi, not SH")
+
+
+def _target_manifest(name, target, levels, frame, rotate, up, mirror, output_space, source, path,
+                     c, bands, records, roughness):
+    """The manifest of a target bake (written last, by the caller)."""
+    for record in records:
+        if record["kind"] in ("specular", "babylon_env", "gltf_light", "playcanvas_atlas"):
+            record["roughness_per_level"] = roughness
+            record["alpha_per_level"] = [r * r for r in roughness]
     colour_space = colour.canonical_name(output_space)
     manifest = {
         "envbake": __version__,
@@ -258,8 +298,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                    "frame_meaning": "engine direction = frame @ envbake world direction",
                    "roughness_mapping": target.mapping, "levels": levels},
         "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror),
-                            world=f"{name}'s: engine direction = target.frame @ envbake's "
-                                  "(right-handed, +Y up) direction; cube faces as below, in it",
+                            world=target.world or f"{name}'s: engine direction = target.frame @ "
+                                  "envbake's (right-handed, +Y up) direction; cube faces as below, in it",
                             specular=f"level l of {levels}: {target.mapping}; n = v = r; GGX "
                                      "D(h) (r.l) weighted mean of the radiance"),
         "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),
@@ -269,15 +309,16 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                      "window": c.window,
                      "coefficients": [{"radiance": c.radiance.tolist(),
                                        "irradiance": c.irradiance.tolist()}],
-                     "note": "in the engine's frame; carried in the engine's files"}] + records,
+                     "note": "in the engine's frame; " + ("not in the engine's files (its ambient "
+                                                          "is a map)" if name == "playcanvas" else
+                                                          "carried in the engine's files")}] + records,
     }
-    if name == "gltf":
-        gltf_target.write(out_dir, model, stem, chain, c.irradiance, target.convention,
-                          json.loads(json.dumps(manifest, default=_json_default)))
-        return manifest
+    return manifest
+
+
+def _write_manifest(out_dir, manifest):
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
-    return manifest
 
 
 def _multitap_name(taps, levels, lobe, ext):
