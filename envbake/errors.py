@@ -19,3 +19,12 @@ class UsageError(EnvbakeError):
 
 class OutputError(EnvbakeError):
     """An output could not be written."""
+
+
+class ShapeError(UsageError, ValueError):
+    """A light's shape cannot be shaded: a non-convex or self-intersecting quad, a zero
+    radius, a degenerate ellipse (a ValueError too, for callers of the Python API)."""
+
+
+class LightTextureError(InputError, ValueError):
+    """A light texture holds texels no light can emit (NaN, Inf, negative)."""

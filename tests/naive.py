@@ -3,6 +3,8 @@
 Each function follows SPEC.md's definitions literally, texel by texel or as one big
 matrix product; the kernels are tested against them on small inputs.
 """
+import math
+
 import numpy as np
 
 
@@ -439,3 +441,174 @@ def phong_cubature(vertices, axis, exponent, normal=None, tol=1e-13):
             value = value * np.maximum(l @ b, 0)
         return value * np.abs(x @ plane) / r ** 3
     return sum(_adaptive(poly[0], poly[i], poly[i + 1], f, tol) for i in range(1, len(poly) - 1))
+
+
+# ------------------------------------------------------------------ shaped and textured lights
+
+def _ggx_directions(normal, view, alpha, grid, chunk=1 << 18):
+    """Yield (directions (M, 3) in world space, weights f (n.l) / pdf / grid^2) of the visible-
+    normal warp on a grid x grid midpoint lattice (F = 1), as polygon_ggx draws them."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    v = np.asarray(view, float) / np.linalg.norm(view)
+    t1 = v - n * (v @ n)
+    if np.linalg.norm(t1) < 1e-12:
+        t1 = np.cross(n, [1.0, 0, 0] if abs(n[0]) < .9 else [0, 1.0, 0])
+    t1 /= np.linalg.norm(t1)
+    basis = np.stack([t1, np.cross(n, t1), n])
+    vl = basis @ v
+    u = (np.arange(grid) + 0.5) / grid
+    U1, U2 = [a.ravel() for a in np.meshgrid(u, u)]
+    lam_v = smith_lambda(vl[2], alpha)
+    for s in range(0, U1.size, chunk):
+        h = _vndf(vl, U1[s:s + chunk], U2[s:s + chunk], alpha)
+        voh = h @ vl
+        l = 2 * voh[:, None] * h - vl
+        ok = (l[:, 2] > 0) & (voh > 0)
+        w = np.where(ok, (1 + lam_v) / (1 + lam_v + smith_lambda(l[:, 2], alpha)), 0.0)
+        yield l @ basis, w / U1.size
+
+
+def ray_hits_ellipse(dirs, centre, u, v):
+    """Which unit directions from the origin pass through the ellipse centre + x u + y v,
+    x^2 + y^2 <= 1."""
+    nl = np.cross(u, v)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (centre @ nl) / (dirs @ nl)
+    hit = (t > 0) & np.isfinite(t)
+    p = dirs * np.where(hit, t, 0)[:, None] - centre
+    gram = np.array([[u @ u, u @ v], [u @ v, v @ v]])
+    xy = np.linalg.solve(gram, np.stack([p @ u, p @ v]))
+    return hit & (xy[0] ** 2 + xy[1] ** 2 <= 1)
+
+
+def ray_hits_sphere(dirs, centre, radius):
+    """Which unit directions from the origin (outside the sphere) meet the sphere."""
+    b = dirs @ centre
+    return (b > 0) & (b * b - (centre @ centre - radius * radius) >= 0)
+
+
+def ray_hits_tube_side(dirs, p0, p1, radius):
+    """Which unit directions from the origin first meet the side of the solid cylinder of
+    `radius` around p0 -> p1 (its flat ends are closed and dark: a ray that meets an end
+    first does not count)."""
+    axis = p1 - p0
+    length = np.linalg.norm(axis)
+    w = axis / length
+    # side: |(o + t d - p0) x w| = radius, with o = 0
+    dp = dirs - np.outer(dirs @ w, w)
+    q = -p0 - (-p0 @ w) * w
+    a = (dp * dp).sum(1)
+    b = 2 * (dp @ q)
+    c = q @ q - radius * radius
+    disc = b * b - 4 * a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_side = (-b - np.sqrt(np.maximum(disc, 0))) / (2 * a)
+    side = (disc >= 0) & (t_side > 0)
+    s = (t_side[:, None] * dirs - p0) @ w
+    side &= (s >= 0) & (s <= length)
+    if c < 0:                      # the eye is inside the infinite cylinder: only ends visible
+        side[:] = False
+    return side
+
+
+def shape_ggx(normal, view, alpha, hits, grid=1024, f0=None):
+    """The integral of f(v, l) (n.l) over the directions `hits(dirs)` accepts (GGX, height-
+    correlated Smith, F = 1), by quadrature of the visible-normal warp (as polygon_ggx)."""
+    total = 0.0
+    for dirs, w in _ggx_directions(normal, view, alpha, grid):
+        total += (w * hits(dirs)).sum()
+    return total
+
+
+def disk_lambert(normal, centre, u, v, order=96):
+    """(1/pi) integral of max(0, n.l) over the ellipse centre + x u + y v (x^2 + y^2 <= 1) seen
+    from the origin, by Gauss-Legendre quadrature over its area (dw = cos dA / r^2), on the
+    part of it with n.x >= 0 (cut geometrically, so the integrand is smooth)."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    c, u, v = (np.asarray(a, float) for a in (centre, u, v))
+    # the half-plane a + b x + e y >= 0 of the unit disk; rotate it to x' >= x0
+    a, b, e = c @ n, u @ n, v @ n
+    g = math.hypot(b, e)
+    if g < 1e-300:
+        if a <= 0:
+            return 0.0
+        b, e, x0 = 1.0, 0.0, -1.0
+    else:
+        b, e, x0 = b / g, e / g, -a / g
+    if x0 >= 1:
+        return 0.0
+    x0 = max(x0, -1.0)
+    # x' = cos(theta), theta in [0, acos x0]; y' = sin(theta) t, t in [-1, 1]
+    xg, wg = np.polynomial.legendre.leggauss(order)
+    top = math.acos(x0)
+    theta = 0.5 * top * (xg + 1)
+    wt = 0.5 * top * wg
+    T, S = np.meshgrid(theta, xg, indexing="ij")
+    W = np.outer(wt, wg) * np.sin(T) ** 2          # dx' dy' = sin(theta) dtheta sin(theta) dt
+    xp, yp = np.cos(T), np.sin(T) * S
+    x, y = b * xp - e * yp, e * xp + b * yp
+    P = c + x[..., None] * u + y[..., None] * v
+    nl = np.cross(u, v)
+    jac = np.linalg.norm(nl)
+    nl /= jac
+    r2 = (P * P).sum(-1)
+    integrand = np.maximum(P @ n, 0) * np.abs(P @ nl) / (math.pi * r2 * r2)
+    return float((integrand * W).sum() * jac)
+
+
+def sphere_lambert_snyder(normal, centre, radius):
+    """The form factor of a sphere seen from the origin, clipped to the horizon of `normal`:
+    Snyder's closed form for a spherical cap of half-angle s whose axis is w from the normal
+    ("Area light sources for real-time graphics", 1996), written out on its own here."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    c = np.asarray(centre, float)
+    d = np.linalg.norm(c)
+    if d <= radius:
+        return 1.0
+    s = math.asin(radius / d)
+    w = math.acos(np.clip(c @ n / d, -1, 1))
+    if w <= math.pi / 2 - s:
+        return math.cos(w) * math.sin(s) ** 2
+    if w >= math.pi / 2 + s:
+        return 0.0
+    g = math.asin(np.clip(math.cos(s) / math.sin(w), -1, 1))
+    G = -2 * math.sin(w) * math.cos(s) * math.cos(g) + math.pi / 2 - g + math.sin(g) * math.cos(g)
+    H = math.cos(w) * (math.cos(g) * math.sqrt(max(math.sin(s) ** 2 - math.cos(g) ** 2, 0))
+                       + math.sin(s) ** 2 * math.asin(np.clip(math.cos(g) / math.sin(s), -1, 1)))
+    if w < math.pi / 2:
+        return (math.pi * math.cos(w) * math.sin(s) ** 2 + G - H) / math.pi
+    return (G + H) / math.pi
+
+
+def light_texture_level(light, k, order=8):
+    """Level k >= 1 of a light texture's chain by its definition, texel by texel: at each
+    level-k texel centre x, the sum over blocks of max(1, 2^(k-3)) level-0 texels of (the
+    block's mean light, its covered fraction) times the block's form factor seen from 2^k
+    texels above x, the form factor by Gauss-Legendre quadrature of h^2 / (pi (h^2 +
+    rho^2)^2) over the block (order^2 points; the kernel is smooth at the block's scale)."""
+    light = np.asarray(light, float)
+    height, width = light.shape[:2]
+    block = 1 << max(0, k - 3)
+    h = float(1 << k)
+    nby, nbx = -(-height // block), -(-width // block)
+    means = np.zeros((nby, nbx, 4))
+    for i in range(nby):
+        for j in range(nbx):
+            part = light[i * block:(i + 1) * block, j * block:(j + 1) * block]
+            means[i, j, :3] = part.sum((0, 1)) / block ** 2
+            means[i, j, 3] = part.shape[0] * part.shape[1] / block ** 2
+    g, gw = np.polynomial.legendre.leggauss(order)
+    g, gw = (g + 1) / 2 * block, gw / 2 * block
+    hk, wk = max(1, height >> k), max(1, width >> k)
+    out = np.zeros((hk, wk, 4))
+    by, bx = np.arange(nby) * block, np.arange(nbx) * block
+    for r in range(hk):
+        for c in range(wk):
+            yc, xc = (r + 0.5) * height / hk, (c + 0.5) * width / wk
+            dy = by[:, None] + g[None, :] - yc                       # (nby, order)
+            dx = bx[:, None] + g[None, :] - xc
+            rho2 = dy[:, None, :, None] ** 2 + dx[None, :, None, :] ** 2
+            weight = (h * h / (math.pi * (h * h + rho2) ** 2) * gw[None, None, :, None]
+                      * gw[None, None, None, :]).sum((2, 3))
+            out[r, c] = (weight[..., None] * means).sum((0, 1))
+    return out
