@@ -175,10 +175,10 @@ GLOBAL_AFTER = [
 
 
 def _register():
-    from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_ltc, cmd_lut,
-                   cmd_prefilter, cmd_preview, cmd_sh, cmd_view)
+    from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_light_texture,
+                   cmd_ltc, cmd_lut, cmd_prefilter, cmd_preview, cmd_sh, cmd_view)
     for module in (cmd_info, cmd_convert, cmd_sh, cmd_irradiance, cmd_prefilter, cmd_lut, cmd_ltc,
-                   cmd_bake, cmd_preview, cmd_view, cmd_check):
+                   cmd_light_texture, cmd_bake, cmd_preview, cmd_view, cmd_check):
         names = {opt for p in module.command.params for opt in p.opts}
         module.command.params.extend(o for o in GLOBAL_AFTER if not names & set(o.opts))
         cli.add_command(module.command)

@@ -5,7 +5,7 @@ The public functions are imported lazily so that `import envbake` (and `envbake 
 neither imports numba nor compiles a kernel.
 """
 from ._version import __version__
-from .errors import EnvbakeError, InputError, OutputError, UsageError
+from .errors import EnvbakeError, InputError, LightTextureError, OutputError, ShapeError, UsageError
 
 _LAZY = {
     "load_environment": ("api", "load_environment"),
@@ -27,11 +27,15 @@ _LAZY = {
     "phong_shade": ("api", "phong_shade"),
     "view": ("api", "view"),
     "shade_environment": ("api", "shade_environment"),
+    **{name: ("api", name) for name in (
+        "light_texture", "ltc_textured_shade", "ltc_disk_shade", "ltc_sphere_shade", "ltc_line_shade",
+        "textured_irradiance", "disk_irradiance", "sphere_irradiance", "line_irradiance")},
     "SHCoefficients": ("api", "SHCoefficients"),
     "api": ("api", None),
 }
 
-__all__ = ["__version__", "EnvbakeError", "InputError", "OutputError", "UsageError", *_LAZY]
+__all__ = ["__version__", "EnvbakeError", "InputError", "OutputError", "UsageError", "ShapeError",
+           "LightTextureError", *_LAZY]
 
 
 def __getattr__(name):

@@ -7,6 +7,7 @@
     spec = envbake.prefilter(env, size=256)        # list of (6, n, n, 3), one per roughness
     lut = envbake.brdf_lut(size=128)               # (128, 128, 2) scale, bias
     t1, t2 = envbake.ltc_tables(size=64)           # LTC tables for polygonal lights
+    chain = envbake.light_texture("screen.png")    # a textured light's prefiltered chain
     envbake.bake("sky.exr", "out/")                # every file and manifest.json
     result = envbake.check("out/", "sky.exr")      # CheckResult: errors per level, verdict
     envbake.view("out/", "sky_view.html")          # the bake in one offline WebGL2 page
@@ -18,14 +19,19 @@ render/ (previews); this module only gathers the public names.
 import os
 
 from .pipeline.inputs import load_environment
-from .pipeline.jobs import (SHCoefficients, brdf_lut, irradiance, ltc_shade, ltc_tables,
-                            phong_polygon, phong_shade, polygon_irradiance, prefilter, set_threads,
-                            sh, shade_environment)
+from .pipeline.jobs import (SHCoefficients, brdf_lut, disk_irradiance, irradiance, light_texture,
+                            line_irradiance, ltc_disk_shade, ltc_line_shade, ltc_shade,
+                            ltc_sphere_shade, ltc_tables, ltc_textured_shade, phong_polygon,
+                            phong_shade, polygon_irradiance, prefilter, set_threads, sh,
+                            shade_environment, sphere_irradiance, textured_irradiance)
 from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
            "brdf_lut", "bake", "check", "set_threads", "ltc_tables", "ltc_shade",
-           "polygon_irradiance", "phong_polygon", "phong_shade", "view", "shade_environment"]
+           "polygon_irradiance", "phong_polygon", "phong_shade", "view", "shade_environment",
+           "light_texture", "ltc_textured_shade", "ltc_disk_shade", "ltc_sphere_shade",
+           "ltc_line_shade", "textured_irradiance", "disk_irradiance", "sphere_irradiance",
+           "line_irradiance"]
 
 
 def bake(inputs, out_dir, **options):

@@ -199,12 +199,19 @@ def write_image(path, pixels, pixel_type="half", attributes=None):
 def write_exr_cube(path, chain, pixel_type="half", attributes=None):
     """Write the whole MIP chain of 1 x 6 face strips [(6n, n, C), (3n, n/2, C), ..., (1, 1, C)]
     as one tiled, MIP-mapped OpenEXR cube env map (envmap = cube)."""
+    write_exr_mipmapped(path, chain, pixel_type, attributes, CUBE_TEXTUREFORMAT)
+
+
+def write_exr_mipmapped(path, chain, pixel_type="half", attributes=None,
+                        textureformat="Plain Texture"):
+    """Write a whole MIP chain [(h, w, C), (h >> 1, w >> 1, C), ..., (1, 1, C)] (OpenEXR's
+    ROUND_DOWN sizes) as one tiled, MIP-mapped OpenEXR image."""
     path = os.fspath(path)
     chain = fit_levels(chain, pixel_type, path)
-    n = chain[0].shape[1]
-    spec = _spec(n, 6 * n, chain[0].shape[2], pixel_type, attributes)
+    height, n = chain[0].shape[:2]
+    spec = _spec(n, height, chain[0].shape[2], pixel_type, attributes)
     spec.tile_width = spec.tile_height = min(64, n)
-    spec.attribute("textureformat", CUBE_TEXTUREFORMAT)
+    spec.attribute("textureformat", textureformat)
     spec.attribute("compression", "zip")
     with atomic_target(path) as tmp:
         out = oiio.ImageOutput.create(tmp)

@@ -192,12 +192,14 @@ def check_light(pixels, source="the light texture"):
     rgb = np.asarray(rgb, np.float64)
     bad = ~np.isfinite(rgb)
     if bad.any():
-        raise LightTextureError(f"{source}: {int(bad.any(axis=2).sum())} texels hold NaN or Inf; "
+        count = int(bad.any(axis=2).sum())
+        raise LightTextureError(f"{source}: {count} texel{'s' if count > 1 else ''} with NaN or Inf; "
                                 "a light's radiance must be finite (fix the image)")
     negative = (rgb < 0).any(axis=2)
     if negative.any():
-        raise LightTextureError(f"{source}: {int(negative.sum())} texels are negative; a light's "
-                                "radiance must be >= 0 (fix the image)")
+        count = int(negative.sum())
+        raise LightTextureError(f"{source}: {count} negative texel{'s' if count > 1 else ''}; a "
+                                "light's radiance must be >= 0 (fix the image)")
     return rgb
 
 

@@ -307,11 +307,13 @@ _HLSL_WORDS = (("sampler2D ltc1, sampler2D ltc2", "Texture2D ltc1, Texture2D ltc
 def ltc_functions(language="glsl", size=64):
     """GLSL (4.x / ES 3) or HLSL source of the table lookup, Lambert's form factor of a quad
     and the LTC specular of a quad, as lighting/polygon.py computes them, and Phong over a
-    quad (envbakePhongPolygon), as lighting/phong.py does."""
+    quad (envbakePhongPolygon), as lighting/phong.py does; then the shaped and textured lights
+    (lighting/shape_shaders.py)."""
+    from .shape_shaders import shape_functions
     src = _LTC_GLSL.format(size=size, scale=repr((size - 1) / size), bias=repr(0.5 / size),
                            inv_two_pi=repr(1.0 / (2.0 * math.pi))) + "\n" + _PHONG_GLSL.format()
     if language == "glsl":
-        return src
+        return src + "\n" + shape_functions("glsl")
     src = src.replace("mat3 Minv = mat3(vec3(t1.x, 0.0, t1.y), vec3(0.0, 1.0, 0.0), vec3(t1.z, 0.0, t1.w));",
                       "float3x3 Minv = float3x3(t1.x, 0.0, t1.z, 0.0, 1.0, 0.0, t1.y, 0.0, t1.w);")
     src = src.replace("p[i] = Minv * vec3(dot(d, T1), dot(d, T2), dot(d, N));",
@@ -320,4 +322,4 @@ def ltc_functions(language="glsl", size=64):
     src = src.replace("float theta = atan(len,", "float theta = atan2(len,")
     for a, b in _HLSL_WORDS:
         src = src.replace(a, b)
-    return src
+    return src + "\n" + shape_functions("hlsl")

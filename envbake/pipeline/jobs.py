@@ -17,6 +17,11 @@ from ..io import sh_json
 from ..lighting import harmonics
 from ..lighting.polygon import ltc_shade, polygon_irradiance  # noqa: F401 - the public API
 from ..lighting.phong import phong_polygon, phong_shade  # noqa: F401 - the public API
+from ..lighting.ellipse import (disk_irradiance, ltc_disk_shade, ltc_sphere_shade,  # noqa: F401
+                                sphere_irradiance)
+from ..lighting.light_texture import light_texture  # noqa: F401 - the public API
+from ..lighting.line import line_irradiance, ltc_line_shade  # noqa: F401 - the public API
+from ..lighting.textured import ltc_textured_shade, textured_irradiance  # noqa: F401
 
 
 def set_threads(threads):

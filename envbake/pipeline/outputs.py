@@ -263,3 +263,43 @@ def write_multitap(path, taps):
             "grid": int(table.shape[0]), "levels": LEVELS,
             "pixel_format": "float" if ext == ".exr" else "rgba32f", "layout": TEXTURE_LAYOUT,
             "tap": record["tap"]}
+
+
+def light_texture_attributes(source, levels):
+    """The metadata of a light-texture chain (lighting/light_texture.py): what each level
+    holds, how a shader reads it."""
+    from ..lighting import light_texture as lt
+    return {"envbake:kind": "light texture chain (envbake light-texture)",
+            "envbake:channels": "RGB = the filtered light, A = the filtered coverage; light = RGB / A",
+            "envbake:filter": lt.FILTER, "envbake:widths": lt.WIDTHS, "envbake:border": lt.BORDER,
+            "envbake:lookup": lt.LOOKUP, "envbake:levels": str(levels), "envbake:source": source,
+            "envbake:colour_space": "sRGB (linear, Rec.709 primaries)"}
+
+
+def write_light_texture(path, chain, format="rgba16f", source="<memory>"):
+    """Write a light texture's chain [(h, w, 4), ...] as a 2D MIP-mapped .dds (with a
+    <file>.json beside it: DDS has no metadata), .ktx2 or .exr (the whole chain to 1 x 1, as
+    OpenEXR requires: the rule goes on past the levels asked for, `envbake:levels` says how
+    many). Returns the paths written."""
+    import json
+    from ..lighting.light_texture import level_count, prefilter_light
+    ext = table_extension(path, "a light texture is")
+    if format not in ("rgba16f", "rgba32f"):
+        raise UsageError(f"--format {format}: a light texture is rgba16f or rgba32f")
+    attributes = light_texture_attributes(source, len(chain))
+    if ext == ".exr":
+        full = level_count(*chain[0].shape[:2])
+        if len(chain) < full:
+            light = chain[0][..., :3] / np.maximum(chain[0][..., 3:], 1e-30)
+            chain = prefilter_light(light, full)
+        images.write_exr_mipmapped(path, chain, exr_pixel_type(format), attributes)
+        return [os.fspath(path)]
+    levels = [np.ascontiguousarray(level, np.float32)[None] for level in chain]
+    if ext == ".ktx2":
+        write_bytes(path, ktx2.encode_ktx2(levels, format, key_values=attributes, target=path,
+                                           primaries=1))
+        return [os.fspath(path)]
+    sidecar = os.fspath(path) + ".json"
+    write_bytes(path, dds.encode_dds(levels, format, cube=False, target=path))
+    write_bytes(sidecar, (json.dumps(attributes, indent=1) + "\n").encode())
+    return [os.fspath(path), sidecar]
