@@ -14,8 +14,15 @@ from .options import environment_options, input_stem, load, output_path, say_wri
 @click.option("--width", type=click.IntRange(96, 8192), default=None,
               help="Image width in pixels (default 1024; 768 for --area-light).")
 @click.option("--area-light", is_flag=True,
-              help="A floor lit by a rectangular light, LTC against brute force (SOURCE: LTC "
-                   "tables or a bake with them; none: fit them in memory).")
+              help="A floor lit by an area light, LTC against brute force (SOURCE: LTC tables or "
+                   "a bake with them; none: fit them in memory).")
+@click.option("--light", type=click.Choice(["quad", "textured", "disk", "sphere", "tube"]),
+              default=None, help="The area light's shape (default quad; textured: the bundled "
+                                 "test texture, or --light-texture).")
+@click.option("--light-texture", type=click.Path(), default=None,
+              help="An image for the textured quad (linear EXR/HDR, or sRGB PNG).")
+@click.option("--light-size", type=float, default=1.0, show_default=True,
+              help="Scale of the light's size.")
 @click.option("--lobe", type=click.Choice(["ggx", "phong"]), default="ggx", show_default=True,
               help="For an environment map baked in memory: GGX, or Phong's lobes (cmft's "
                    "phongbrdf exponents, one column per level).")
@@ -30,8 +37,8 @@ from .options import environment_options, input_stem, load, output_path, say_wri
                    "multitap and the brute force over the source, with error maps (needs the "
                    "source: an environment map, or a bake whose source file is there).")
 @environment_options
-def command(source, output, exposure, width, area_light, lobe, specular_method, taps,
-            compare_methods, environment):
+def command(source, output, exposure, width, area_light, light, light_texture, light_size, lobe,
+            specular_method, taps, compare_methods, environment):
     """Render spheres lit by a bake (a directory or its manifest.json), or by an environment
     map baked in memory with the defaults; or, for LTC tables (`envbake ltc`'s output) or
     with --area-light, a floor lit by a rectangular light, the LTC on the left and the brute
@@ -42,6 +49,7 @@ def command(source, output, exposure, width, area_light, lobe, specular_method, 
       $ envbake preview sky.hdr --lobe phong
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky && envbake preview out/sky -o sky.png
       $ envbake ltc -o ltc.exr && envbake preview ltc.exr -o area.png
+      $ envbake preview --area-light --light textured --light-texture screen.png
       $ envbake preview sky.hdr --compare-methods -o methods.png
     """
     from envbake.errors import UsageError
@@ -53,14 +61,21 @@ def command(source, output, exposure, width, area_light, lobe, specular_method, 
             source or "area")
     target = output_path(output, [source] if source else [],
                          fixed=f"{input_stem(name)}_preview.png")
+    if (light or light_texture) and not (area_light or is_ltc_path(source)):
+        raise UsageError("--light and --light-texture are for the area light: add --area-light")
+    if light_texture and light not in (None, "textured"):
+        raise UsageError(f"--light-texture is the textured quad's; it does not go with --light {light}")
     if area_light or is_ltc_path(source):
-        from envbake.render.area_preview import area_preview_image
+        from envbake.render.area_preview import SceneLight, area_preview_image
+        from envbake.pipeline.jobs import read_light
+        scene = SceneLight("textured" if light_texture else light or "quad",
+                           read_light(light_texture) if light_texture else None, light_size)
         if source is None:
             import envbake
             tables, shown = envbake.ltc_tables(64), "envbake.ltc_tables()"
         else:
             tables, shown = read_ltc_tables(_ltc_of(source)), source
-        image = area_preview_image(tables, width or 768, exposure, shown)
+        image = area_preview_image(tables, width or 768, exposure, shown, scene)
     else:
         from envbake.render.preview import bake_in_memory, load_bake, preview_image
         env = None

@@ -264,7 +264,7 @@ def _fresnel(f0, f90, magnitude, fresnel):
     return f0 * magnitude + (f90 - f0) * fresnel
 
 
-def _ellipse(center, axis_u, axis_v):
+def ellipse_axes(center, axis_u, axis_v):
     c, u, v = _vector(center, "center"), _vector(axis_u, "axis_u"), _vector(axis_v, "axis_v")
     if not np.linalg.norm(np.cross(u, v)) > 1e-12 * max(np.dot(u, u), np.dot(v, v), 1e-300):
         raise ShapeError(f"an ellipse needs two non-zero, non-parallel semi-axes (axis_u {u.tolist()}, "
@@ -272,7 +272,7 @@ def _ellipse(center, axis_u, axis_v):
     return c, u, v
 
 
-def _radius(radius, what):
+def positive_radius(radius, what):
     radius = float(radius)
     if not (radius > 0 and math.isfinite(radius)):
         raise ShapeError(f"a {what} needs a radius > 0, not {radius}")
@@ -293,7 +293,7 @@ def disk_irradiance(normal, center, axis_u, axis_v, position=(0.0, 0.0, 0.0)):
     """Lambert's form factor of the ellipse center + axis_u cos t + axis_v sin t (a disk when
     the semi-axes are equal and orthogonal) seen from `position` with normal `normal`,
     clipped to its hemisphere: E/pi per unit radiance (exact)."""
-    c, u, v = _ellipse(center, axis_u, axis_v)
+    c, u, v = ellipse_axes(center, axis_u, axis_v)
     return float(ellipse_in(_normal_frame(normal), _vector(position, "position"), c, u, v))
 
 
@@ -301,7 +301,7 @@ def sphere_irradiance(normal, center, radius, position=(0.0, 0.0, 0.0)):
     """Lambert's form factor of a sphere (its visible cap) seen from `position`, clipped to the
     hemisphere of `normal` (exact; 1 inside the sphere)."""
     return float(sphere_in(_normal_frame(normal), _vector(position, "position"),
-                           _vector(center, "center"), _radius(radius, "sphere")))
+                           _vector(center, "center"), positive_radius(radius, "sphere")))
 
 
 def ltc_disk_shade(tables, normal, view, roughness, center, axis_u, axis_v, f0=1.0, f90=1.0,
@@ -309,7 +309,7 @@ def ltc_disk_shade(tables, normal, view, roughness, center, axis_u, axis_v, f0=1
     """ltc_shade for a unit-radiance ellipse (centre, semi-axes axis_u and axis_v; a disk when
     they are equal and orthogonal): the cone M^-1 makes of it integrated exactly, clipped to
     the horizon, times F0 t2.x + (F90 - F0) t2.y. f0 may be RGB."""
-    c, u, v = _ellipse(center, axis_u, axis_v)
+    c, u, v = ellipse_axes(center, axis_u, axis_v)
     R, magnitude, fresnel = _ltc(tables, normal, view, roughness)
     return ellipse_in(R, _vector(position, "position"), c, u, v) * _fresnel(f0, f90, magnitude, fresnel)
 
@@ -320,4 +320,4 @@ def ltc_sphere_shade(tables, normal, view, roughness, center, radius, f0=1.0, f9
     and spans the sphere's cap (its tangent circle)."""
     R, magnitude, fresnel = _ltc(tables, normal, view, roughness)
     return (sphere_in(R, _vector(position, "position"), _vector(center, "center"),
-                      _radius(radius, "sphere")) * _fresnel(f0, f90, magnitude, fresnel))
+                      positive_radius(radius, "sphere")) * _fresnel(f0, f90, magnitude, fresnel))

@@ -209,24 +209,8 @@ def srgb_to_linear(encoded):
     return np.where(encoded <= 0.04045, encoded / 12.92, ((encoded + 0.055) / 1.055) ** 2.4)
 
 
-def read_light(path):
-    """The linear RGB of a light texture file: OpenEXR and HDR as stored, integer images (PNG,
-    JPEG, TIFF ...) decoded from sRGB."""
-    from ..io.images import read_image
-    image = read_image(path)
-    pixels = image.pixels
-    if image.pixel_type.startswith(("uint", "int")):
-        pixels = srgb_to_linear(pixels)
-    return check_light(pixels, path)
-
-
-def light_texture(image, levels=None):
-    """The prefiltered chain of a textured area light: `image` an array (h, w, 3 or 4; linear
-    RGB, alpha ignored) or a file; a list of (h >> k, w >> k, 4) float32 levels, RGB = the
-    filtered light, A = the filtered coverage (module docstring). levels: how many (default:
-    down to 1 x 1)."""
-    rgb = read_light(image) if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__") \
-        else check_light(image)
+def light_chain(rgb, levels=None):
+    """The chain of a checked light (check_light), `levels` of it (default: down to 1 x 1)."""
     full = level_count(*rgb.shape[:2])
     if levels is not None and not 1 <= int(levels) <= full:
         raise UsageError(f"--levels {levels}: a {rgb.shape[1]} x {rgb.shape[0]} light texture has "

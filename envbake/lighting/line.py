@@ -35,7 +35,7 @@ from numba import njit
 
 from ..config import NJIT
 from ..errors import ShapeError
-from .ellipse import _apply, _fresnel, _ltc, _normal_frame, _radius, _vector
+from .ellipse import _apply, _fresnel, _ltc, _normal_frame, _vector, positive_radius
 
 
 @njit(**NJIT)
@@ -111,18 +111,18 @@ def tube_in(R, p, p0, p1, radius, ltc):
 
 # --------------------------------------------------------------------------- the Python API
 
-def _segment(p0, p1, radius):
+def tube_axis(p0, p1, radius):
     a, b = _vector(p0, "p0"), _vector(p1, "p1")
     if not np.linalg.norm(b - a) > 0:
         raise ShapeError(f"a tube needs two different end points, not {a.tolist()} twice")
-    return a, b, _radius(radius, "tube")
+    return a, b, positive_radius(radius, "tube")
 
 
 def line_irradiance(normal, p0, p1, radius, position=(0.0, 0.0, 0.0)):
     """Lambert's form factor of the tube of `radius` around p0 -> p1 seen from `position`,
     clipped to the hemisphere of `normal`: the thin-ribbon line integral of the rectangle
     the tube shows the point (not exact for a cylinder; see the module docstring)."""
-    a, b, radius = _segment(p0, p1, radius)
+    a, b, radius = tube_axis(p0, p1, radius)
     return float(tube_in(_normal_frame(normal), _vector(position, "position"), a, b, radius, False))
 
 
@@ -131,7 +131,7 @@ def ltc_line_shade(tables, normal, view, roughness, p0, p1, radius, f0=1.0, f90=
     """ltc_shade for a unit-radiance tube of `radius` around p0 -> p1: the line integral of
     the clamped cosine along M^-1 of the rectangle it shows the point, times F0 t2.x +
     (F90 - F0) t2.y. f0 may be RGB."""
-    a, b, radius = _segment(p0, p1, radius)
+    a, b, radius = tube_axis(p0, p1, radius)
     R, magnitude, fresnel = _ltc(tables, normal, view, roughness)
     return (tube_in(R, _vector(position, "position"), a, b, radius, True)
             * _fresnel(f0, f90, magnitude, fresnel))

@@ -33,8 +33,8 @@ from .polygon import clipped_form_factor
 
 
 @njit(**NJIT)
-def _fetch(texels, offsets, sizes, level, u, v, out, weight):
-    """Add weight x the bilinear fetch (clamp to edge) of `level` at (u, v) to out (4,)."""
+def level_fetch(texels, offsets, sizes, level, u, v):
+    """(r, g, b, a): the bilinear fetch of `level` at (u, v), clamp to edge, as a GPU does."""
     h, w = sizes[level, 0], sizes[level, 1]
     base = offsets[level]
     fx = min(max(u, 0.0), 1.0) * w - 0.5
@@ -43,12 +43,15 @@ def _fetch(texels, offsets, sizes, level, u, v, out, weight):
     y0 = int(math.floor(fy))
     ax = fx - x0
     ay = fy - y0
-    xa, xb = min(max(x0, 0), w - 1), min(max(x0 + 1, 0), w - 1)
-    ya, yb = min(max(y0, 0), h - 1), min(max(y0 + 1, 0), h - 1)
-    for c in range(4):
-        top = texels[base + (ya * w + xa) * 4 + c] * (1.0 - ax) + texels[base + (ya * w + xb) * 4 + c] * ax
-        bottom = texels[base + (yb * w + xa) * 4 + c] * (1.0 - ax) + texels[base + (yb * w + xb) * 4 + c] * ax
-        out[c] += weight * (top * (1.0 - ay) + bottom * ay)
+    a00 = base + (min(max(y0, 0), h - 1) * w + min(max(x0, 0), w - 1)) * 4
+    a01 = base + (min(max(y0, 0), h - 1) * w + min(max(x0 + 1, 0), w - 1)) * 4
+    a10 = base + (min(max(y0 + 1, 0), h - 1) * w + min(max(x0, 0), w - 1)) * 4
+    a11 = base + (min(max(y0 + 1, 0), h - 1) * w + min(max(x0 + 1, 0), w - 1)) * 4
+    w00, w01, w10, w11 = (1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay
+    return (w00 * texels[a00] + w01 * texels[a01] + w10 * texels[a10] + w11 * texels[a11],
+            w00 * texels[a00 + 1] + w01 * texels[a01 + 1] + w10 * texels[a10 + 1] + w11 * texels[a11 + 1],
+            w00 * texels[a00 + 2] + w01 * texels[a01 + 2] + w10 * texels[a10 + 2] + w11 * texels[a11 + 2],
+            w00 * texels[a00 + 3] + w01 * texels[a01 + 3] + w10 * texels[a10 + 3] + w11 * texels[a11 + 3])
 
 
 @njit(**NJIT)
@@ -58,16 +61,16 @@ def chain_fetch(texels, offsets, sizes, u, v, lod):
     lod = min(max(lod, 0.0), float(last))
     k = min(int(math.floor(lod)), last)
     t = lod - k
-    acc = np.zeros(4)
-    _fetch(texels, offsets, sizes, k, u, v, acc, 1.0 - t)
+    r, g, b, a = level_fetch(texels, offsets, sizes, k, u, v)
     if t > 0.0 and k < last:
-        _fetch(texels, offsets, sizes, k + 1, u, v, acc, t)
-    a = max(acc[3], 1e-30)
-    return acc[0] / a, acc[1] / a, acc[2] / a
+        r1, g1, b1, a1 = level_fetch(texels, offsets, sizes, k + 1, u, v)
+        r, g, b, a = (r + t * (r1 - r), g + t * (g1 - g), b + t * (b1 - b), a + t * (a1 - a))
+    a = max(a, 1e-30)
+    return r / a, g / a, b / a
 
 
 @njit(**NJIT)
-def _bilinear_coordinates(q, x):
+def bilinear_coordinates(q, x0, x1, x2):
     """(u, v) with x = (1-u)(1-v) q0 + u(1-v) q1 + u v q2 + (1-u) v q3 for x in the plane of the
     planar quad q (4, 3): the quadratic of Quilez's inverse, the root nearest the quad."""
     ex, ey, ez = q[1, 0] - q[0, 0], q[1, 1] - q[0, 1], q[1, 2] - q[0, 2]
@@ -87,8 +90,8 @@ def _bilinear_coordinates(q, x):
     f1 = (q[3, 0] - ox) * bx + (q[3, 1] - oy) * by + (q[3, 2] - oz) * bz
     c0 = (q[2, 0] - ox) * ax_ + (q[2, 1] - oy) * ay_ + (q[2, 2] - oz) * az_
     c1 = (q[2, 0] - ox) * bx + (q[2, 1] - oy) * by + (q[2, 2] - oz) * bz
-    h0 = (x[0] - ox) * ax_ + (x[1] - oy) * ay_ + (x[2] - oz) * az_
-    h1 = (x[0] - ox) * bx + (x[1] - oy) * by + (x[2] - oz) * bz
+    h0 = (x0 - ox) * ax_ + (x1 - oy) * ay_ + (x2 - oz) * az_
+    h1 = (x0 - ox) * bx + (x1 - oy) * by + (x2 - oz) * bz
     g0, g1 = c0 - e0 - f0, c1 - e1 - f1                     # a - b + c - d, with a = 0
     k2 = g0 * f1 - g1 * f0
     k1 = e0 * f1 - e1 * f0 + h0 * g1 - h1 * g0
@@ -126,8 +129,7 @@ def textured_terms(R, p, quad, texels, offsets, sizes):
     if not nn > 0.0:
         return 0.0, 0.0, 0.0, 0.0
     dist = nx * local[0, 0] + ny * local[0, 1] + nz * local[0, 2]
-    foot = np.array([dist * nx / nn, dist * ny / nn, dist * nz / nn])
-    u, v = _bilinear_coordinates(local, foot)
+    u, v = bilinear_coordinates(local, dist * nx / nn, dist * ny / nn, dist * nz / nn)
     texels_side = math.sqrt(float(sizes[0, 0]) * float(sizes[0, 1]))
     s = texels_side * abs(dist) / math.sqrt(nn) / math.sqrt(0.5 * math.sqrt(nn))
     lod = 0.5 * s if s < 2.0 else math.log2(s)

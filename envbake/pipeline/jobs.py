@@ -19,7 +19,6 @@ from ..lighting.polygon import ltc_shade, polygon_irradiance  # noqa: F401 - the
 from ..lighting.phong import phong_polygon, phong_shade  # noqa: F401 - the public API
 from ..lighting.ellipse import (disk_irradiance, ltc_disk_shade, ltc_sphere_shade,  # noqa: F401
                                 sphere_irradiance)
-from ..lighting.light_texture import light_texture  # noqa: F401 - the public API
 from ..lighting.line import line_irradiance, ltc_line_shade  # noqa: F401 - the public API
 from ..lighting.textured import ltc_textured_shade, textured_irradiance  # noqa: F401
 
@@ -134,3 +133,25 @@ def shade_environment(chain, lut, normal, view, roughness, method="split-sum", t
         table = (table_for(len(chain), taps or 4, what="shade_environment")
                  if taps is None or isinstance(taps, int) else taps)
     return shade(chain, lut, normal, view, roughness, method, table)
+
+
+def read_light(path):
+    """The linear RGB (h, w, 3) of a light texture file: OpenEXR and HDR as stored, integer
+    images (PNG, JPEG, TIFF ...) decoded from sRGB."""
+    from ..io.images import read_image
+    from ..lighting.light_texture import check_light, srgb_to_linear
+    image = read_image(path)
+    pixels = image.pixels
+    if image.pixel_type.startswith(("uint", "int")):
+        pixels = srgb_to_linear(pixels)
+    return check_light(pixels, os.fspath(path))
+
+
+def light_texture(image, levels=None):
+    """The prefiltered chain of a textured area light (lighting/light_texture.py): `image` an
+    array (h, w, 3 or 4; linear RGB, alpha ignored) or an image file; a list of
+    (h >> k, w >> k, 4) float32 levels, RGB = the filtered light, A = the filtered coverage.
+    levels: how many (default: down to 1 x 1)."""
+    from ..lighting.light_texture import check_light, light_chain
+    rgb = read_light(image) if isinstance(image, (str, bytes, os.PathLike)) else check_light(image)
+    return light_chain(rgb, levels)
