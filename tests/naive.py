@@ -612,3 +612,62 @@ def light_texture_level(light, k, order=8):
                       * gw[None, None, None, :]).sum((2, 3))
             out[r, c] = (weight[..., None] * means).sum((0, 1))
     return out
+
+
+def bilinear_texture(texture, u, v):
+    """The texture (h, w, C) at (u, v) (arrays) as a GPU's bilinear filter reads it: texel
+    centres at (i + .5)/w, clamp to edge."""
+    h, w = texture.shape[:2]
+    fx = np.clip(u, 0, 1) * w - 0.5
+    fy = np.clip(v, 0, 1) * h - 0.5
+    x0, y0 = np.floor(fx).astype(int), np.floor(fy).astype(int)
+    ax, ay = (fx - x0)[:, None], (fy - y0)[:, None]
+
+    def at(x, y):
+        return texture[np.clip(y, 0, h - 1), np.clip(x, 0, w - 1)]
+    return ((at(x0, y0) * (1 - ax) + at(x0 + 1, y0) * ax) * (1 - ay)
+            + (at(x0, y0 + 1) * (1 - ax) + at(x0 + 1, y0 + 1) * ax) * ay)
+
+
+def _parallelogram_uv(points, quad):
+    """(u, v) of points on the plane of the parallelogram quad: p = q0 + u (q1 - q0) + v (q3 - q0)."""
+    e1, e2 = quad[1] - quad[0], quad[3] - quad[0]
+    gram = np.array([[e1 @ e1, e1 @ e2], [e1 @ e2, e2 @ e2]])
+    x = points - quad[0]
+    return np.linalg.solve(gram, np.stack([x @ e1, x @ e2]))
+
+
+def textured_quad_ggx(normal, view, alpha, quad, texture, grid=512):
+    """RGB: the integral of f(v, l) (n.l) L(l) over a parallelogram light whose radiance is
+    its bilinear texture ((0, 0) at vertex 0, u along 0 -> 1, v along 0 -> 3), by quadrature
+    of the visible-normal warp (as polygon_ggx)."""
+    quad = np.asarray(quad, float)
+    nl = np.cross(quad[1] - quad[0], quad[3] - quad[0])
+    total = np.zeros(texture.shape[2])
+    for dirs, w in _ggx_directions(normal, view, alpha, grid):
+        hit = ray_hits_polygon(dirs, quad)
+        d = dirs[hit]
+        t = (quad[0] @ nl) / (d @ nl)
+        u, v = _parallelogram_uv(d * t[:, None], quad)
+        total += (w[hit][:, None] * bilinear_texture(texture, u, v)).sum(0)
+    return total
+
+
+def textured_quad_lambert(normal, quad, texture, sub=4):
+    """RGB E/pi of a parallelogram light whose radiance is its bilinear texture, seen from the
+    origin: (1/pi) sum L cos cos' / r^2 dA by the midpoint rule on sub x sub points per texel
+    (the part of the light below the horizon of `normal` left out)."""
+    quad = np.asarray(quad, float)
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    h, w = texture.shape[:2]
+    e1, e2 = quad[1] - quad[0], quad[3] - quad[0]
+    nl = np.cross(e1, e2)
+    area = np.linalg.norm(nl)
+    nl /= area
+    u = (np.arange(w * sub) + 0.5) / (w * sub)
+    v = (np.arange(h * sub) + 0.5) / (h * sub)
+    U, V = [a.ravel() for a in np.meshgrid(u, v)]
+    P = quad[0] + U[:, None] * e1 + V[:, None] * e2
+    r2 = (P * P).sum(1)
+    weight = np.maximum(P @ n, 0) * np.abs(P @ nl) / (math.pi * r2 * r2) * area / U.size
+    return (weight[:, None] * bilinear_texture(texture, U, V)).sum(0)

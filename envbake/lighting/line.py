@@ -14,19 +14,24 @@ point p_o to the origin, d = |p_o|, l = (x . w) along it) and a width W across i
     |  F_po(l) = l / (d (d^2 + l^2)) + atan(l/d) / d^2,   F_w(l) = l^2 / (d (d^2 + l^2)) |
     +---------------------------------------------------------------------------------+
 
-(Heitz & Hill's eq. 9-11; exact for an infinitely thin ribbon, first order in R'/D for a
+(Heitz & Hill's eq. 9-11; exact for an infinitely thin ribbon, first order in W/d for a
 wide one), after clipping the segment to z >= 0. M^-1 maps the ribbon to a ribbon whose
 width across the plane of the eye and its middle line is W / |M^T o| (o that plane's unit
-normal; normals go by the inverse transpose). So:
+normal; normals go by the inverse transpose). M^-1 also widens it next to its distance by
+up to 1/alpha, so a tube that is thin as seen is not always thin in the LTC's space: where
+the mapped width exceeds THIN times the mapped line's distance, the rectangle itself is
+integrated (polygon.py's edge sum), exactly. So:
 
     +---------------------------------------------------------------------------------+
-    |  diffuse  = I(middle line, W = 2 R')                     in the normal's frame  |
-    |  specular = I(M^-1 middle line, W = 2 R' / |M^T o|) (F0 t2.x + (F90 - F0) t2.y)  |
+    |  W' = 2 R' / |M^T o|,  d' = the distance of M^-1 middle line (M = I: Lambert)   |
+    |  F = I(M^-1 middle line, W')       if W' < THIN d'                              |
+    |    = F(M^-1 rectangle)             otherwise                                   |
+    |  specular = F (F0 t2.x + (F90 - F0) t2.y),   diffuse = F with M = I             |
     +---------------------------------------------------------------------------------+
 
-Neither is exact for a cylinder (not a closed form of the cylinder's projection): both
-are the thin-ribbon line integral of the rectangle the tube shows the point. A point
-within R of the axis sees no side (the ends hide it, or it is inside): 0.
+Neither is exact for a cylinder (no closed form of a cylinder's projection is used): both
+integrate the rectangle the tube shows the point (the line integral to first order in its
+width). A point within R of the axis sees no side (the ends hide it, or it is inside): 0.
 """
 import math
 
@@ -36,6 +41,9 @@ from numba import njit
 from ..config import NJIT
 from ..errors import ShapeError
 from .ellipse import _apply, _fresnel, _ltc, _normal_frame, _vector, positive_radius
+from .polygon import clipped_form_factor
+
+THIN = 0.02       # a ribbon narrower than this times its distance is integrated along its line
 
 
 @njit(**NJIT)
@@ -86,8 +94,10 @@ def tube_in(R, p, p0, p1, radius, ltc):
     ox, oy, oz = wy * fz - wz * fy, wz * fx - wx * fz, wx * fy - wy * fx
     inv = 1.0 / math.sqrt(ox * ox + oy * oy + oz * oz)
     ox, oy, oz = ox * inv, oy * inv, oz * inv
-    qax, qay, qaz = _apply(R, ax - k * fx, ay - k * fy, az - k * fz)
-    qbx, qby, qbz = _apply(R, bx - k * fx, by - k * fy, bz - k * fz)
+    ax, ay, az = ax - k * fx, ay - k * fy, az - k * fz
+    bx, by, bz = bx - k * fx, by - k * fy, bz - k * fz
+    qax, qay, qaz = _apply(R, ax, ay, az)
+    qbx, qby, qbz = _apply(R, bx, by, bz)
     width = 2.0 * half
     if ltc:
         # M^T o with M = (M^-1)^-1: (M^-1 x M^-1 y) / det(M^-1) for o = x cross y, here
@@ -106,7 +116,18 @@ def tube_in(R, p, p0, p1, radius, ltc):
         my = (c10 * ox + c11 * oy + c12 * oz) / det
         mz = (c20 * ox + c21 * oy + c22 * oz) / det
         width /= math.sqrt(mx * mx + my * my + mz * mz)
-    return line_form_factor(qax, qay, qaz, qbx, qby, qbz, width)
+    # thin next to its distance (in the mapped space): the line integral; else the rectangle
+    ex, ey, ez = qbx - qax, qby - qay, qbz - qaz
+    t = min(1.0, max(0.0, -(qax * ex + qay * ey + qaz * ez) / (ex * ex + ey * ey + ez * ez)))
+    cx, cy, cz = qax + t * ex, qay + t * ey, qaz + t * ez
+    if width < THIN * math.sqrt(cx * cx + cy * cy + cz * cz):
+        return line_form_factor(qax, qay, qaz, qbx, qby, qbz, width)
+    corners = np.empty((4, 3))
+    for i in range(4):
+        sx, sy, sz = (ax, ay, az) if i == 0 or i == 3 else (bx, by, bz)
+        side = half if i < 2 else -half
+        corners[i, 0], corners[i, 1], corners[i, 2] = _apply(R, sx + side * ox, sy + side * oy, sz + side * oz)
+    return clipped_form_factor(corners, 4)
 
 
 # --------------------------------------------------------------------------- the Python API

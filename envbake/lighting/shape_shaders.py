@@ -3,6 +3,8 @@ line for line what lighting/ellipse.py, line.py and textured.py compute on the C
 polygon functions of shaders.py (they use envbakeLtcUv and envbakeClippedFormFactor)."""
 import math
 
+from .line import THIN
+
 _SHAPES_GLSL = """\
 // envbake: disk, ellipse, sphere, tube and textured-quad lights of unit radiance (Heitz & Hill
 // 2017; Heitz et al. 2016, section 5.3), with the same tables, frame and two-sided lights as
@@ -189,7 +191,8 @@ float envbakeLineFormFactor(vec3 a, vec3 b, float width)
 }
 
 // A tube (the side of the cylinder of `radius` around p0 -> p1, its ends dark) as the rectangle
-// it shows P; ltc: the rows are the LTC's, the ribbon's width follows M^-1.
+// it shows P: the line integral where it is thin in the mapped space, else the rectangle's edge
+// integral; ltc: the rows are the LTC's, the ribbon's width follows M^-1.
 float envbakeTubeIn(vec3 r0, vec3 r1, vec3 r2, bool ltc, vec3 P, vec3 p0, vec3 p1, float radius)
 {
     vec3 a = p0 - P;
@@ -207,7 +210,20 @@ float envbakeTubeIn(vec3 r0, vec3 r1, vec3 r2, bool ltc, vec3 P, vec3 p0, vec3 p
         vec3 c2 = cross(r0, r1);
         width *= abs(dot(r0, c0)) / length(vec3(dot(c0, o), dot(c1, o), dot(c2, o)));
     }
-    return envbakeLineFormFactor(envbakeMap(r0, r1, r2, a - k * f), envbakeMap(r0, r1, r2, b - k * f), width);
+    a = a - k * f;
+    b = b - k * f;
+    vec3 qa = envbakeMap(r0, r1, r2, a);
+    vec3 qb = envbakeMap(r0, r1, r2, b);
+    vec3 e = qb - qa;
+    float t = clamp(-dot(qa, e) / dot(e, e), 0.0, 1.0);
+    if (width < THIN * length(qa + t * e)) return envbakeLineFormFactor(qa, qb, width);
+    float halfWidth = radius * sqrt(1.0 - k);
+    vec3 p[4];
+    p[0] = envbakeMap(r0, r1, r2, a + halfWidth * o);
+    p[1] = envbakeMap(r0, r1, r2, b + halfWidth * o);
+    p[2] = envbakeMap(r0, r1, r2, b - halfWidth * o);
+    p[3] = envbakeMap(r0, r1, r2, a - halfWidth * o);
+    return envbakeClippedFormFactor(p);
 }
 
 // (u, v) of x in the planar quad q: x = (1-u)(1-v) q0 + u(1-v) q1 + u v q2 + (1-u) v q3.
@@ -355,7 +371,8 @@ _HLSL_WORDS = (
 
 def shape_functions(language="glsl"):
     """The source of the functions above in GLSL (4.x / ES 3) or HLSL."""
-    src = _SHAPES_GLSL.replace("INV_TWO_PI", repr(1.0 / (2.0 * math.pi)))
+    src = (_SHAPES_GLSL.replace("INV_TWO_PI", repr(1.0 / (2.0 * math.pi)))
+           .replace("THIN", repr(THIN)))
     if language != "glsl":
         for a, b in _HLSL_WORDS:
             src = src.replace(a, b)
