@@ -15,7 +15,7 @@ from envbake.io.dds import read_dds
 from clients import executable
 from conftest import invoke
 from gl_client import GL
-from test_light_texture import test_texture
+from envbake.render.area_preview import light_pattern
 
 ROWS = 7          # vec4 per case: (N, roughness), (V, f0), (P, kind), four shape rows
 KINDS = ("disk", "sphere", "tube", "textured")
@@ -91,7 +91,8 @@ def shape_cases(seed=5, per_kind=48):
             elif kind == "sphere":
                 shape = (c, size * 0.7)
             elif kind == "tube":
-                shape = (c - 1.5 * size * e1, c + 1.5 * size * e1, size * 0.15)
+                # thin ones take the line integral, thick ones the rectangle (lighting/line.py)
+                shape = (c - 1.5 * size * e1, c + 1.5 * size * e1, size * (0.003 if k % 4 < 2 else 0.15))
             else:
                 shape = np.array([c - size * e1 - size * 0.6 * e2, c + size * e1 - size * 0.6 * e2,
                                   c + size * e1 + size * 0.6 * e2, c - size * e1 + size * 0.6 * e2])
@@ -147,7 +148,7 @@ def chain_file(tmp_path_factory):
     """A light texture written by the command (rgba16f DDS), read back: what both sides use."""
     folder = tmp_path_factory.mktemp("light")
     from envbake.io.images import write_image
-    write_image(folder / "light.exr", test_texture(40, 24), "float")
+    write_image(folder / "light.exr", light_pattern(40, 24), "float")
     assert invoke("light-texture", folder / "light.exr", "-o", folder / "light.dds").exit_code == 0
     return [lv[0] for lv in read_dds(folder / "light.dds").levels]
 
@@ -204,10 +205,12 @@ def test_shape_glsl_in_the_driver_matches_the_library(gl, ltc64, chain_file):
         spec_tol = (0.02, 5e-4) if kind == "textured" else (0.01, 2e-4)
         np.testing.assert_allclose(got[sel, :3], want[sel, :3], rtol=spec_tol[0], atol=spec_tol[1],
                                    err_msg=f"{kind}: LTC specular")
-        irr_tol = (0.02, 5e-4) if kind == "textured" else (2e-3, 1e-6)
+        # float32: a thin tube's rectangle has long edges that nearly cancel
+        irr_tol = {"textured": (0.02, 5e-4), "tube": (0.02, 5e-6)}.get(kind, (2e-3, 1e-6))
         np.testing.assert_allclose(got[sel, 3:], want[sel, 3:], rtol=irr_tol[0], atol=irr_tol[1],
                                    err_msg=f"{kind}: Lambert")
-        assert (want[sel, 0] > 1e-3).sum() > 15 and (want[sel, 3] > 1e-3).sum() > 15, kind
+        significant = 1e-4 if kind == "tube" else 1e-3
+        assert (want[sel, 0] > significant).sum() > 15 and (want[sel, 3] > significant).sum() > 15, kind
 
 
 @pytest.mark.parametrize("language", ["glsl", "glsl-es", "hlsl"])
@@ -231,10 +234,14 @@ void main() { vec3 q[4] = vec3[4](vec3(1,1,2), vec3(-1,1,2), vec3(-1,-1,2), vec3
   vec3 n = vec3(0,0,1), v = vec3(0,0.6,0.8), p = vec3(0), f0 = vec3(0.04);""" + calls + "}\n"
         path, args = tmp_path / "shapes.frag", []
     else:
-        hlsl_calls = (calls.replace("vec3", "float3").replace("vec4", "float4")
-                      .replace("(a, b, t,", "(a, b, s, t, s,").replace("(a, b,", "(a, b, s,")
-                      .replace("Irradiance(t,", "Irradiance(t, s,").replace("o = ", "return ")
-                      .replace("float3(0,", "float3(0.0,"))
+        hlsl_calls = """
+  return float4(envbakeLtcDiskSpecular(a, b, s, n, v, p, 0.5, f0, 1.0, float3(0,0,2), float3(1,0,0), float3(0,1,0))
+    + envbakeLtcSphereSpecular(a, b, s, n, v, p, 0.5, f0, 1.0, float3(0,0,2), 0.5)
+    + envbakeLtcLineSpecular(a, b, s, n, v, p, 0.5, f0, 1.0, float3(-1,0,2), float3(1,0,2), 0.1)
+    + envbakeLtcTexturedSpecular(a, b, s, t, s, n, v, p, 0.5, f0, 1.0, q) + envbakeTexturedIrradiance(t, s, n, p, q),
+    envbakeDiskIrradiance(n, p, float3(0,0,2), float3(1,0,0), float3(0,1,0)) + envbakeSphereIrradiance(n, p, float3(0,0,2), 0.5)
+    + envbakeLineIrradiance(n, p, float3(-1,0,2), float3(1,0,2), 0.1));
+"""
         src += """
 Texture2D a : register(t0); Texture2D b : register(t1); Texture2D t : register(t2);
 SamplerState s : register(s0);
