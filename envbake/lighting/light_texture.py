@@ -38,9 +38,10 @@ below a point at height h is G(x1, y1) - G(x0, y1) - G(x1, y0) + G(x0, y0) with
     |                       + Y/sqrt(1+Y^2) atan(X/sqrt(1+Y^2)) ],  X = x/h, Y = y/h  |
     +---------------------------------------------------------------------------------+
 
-(the corner form factor of a rectangle parallel to the surface). The sums are one FFT
-convolution per level on the grid of block corners, then bilinear at the texel centres (on
-the corners exactly for power-of-two sizes).
+(the corner form factor of a rectangle parallel to the surface). The sums run over the blocks
+within 256 h_k of x (K_h's share of the plane beyond is h^2/(h^2 + (256 h)^2) = 1.5e-5): one
+FFT convolution per channel on the grid of block corners, then Catmull-Rom at the texel
+centres (on the corners exactly when the size is divisible by 2^k).
 """
 import math
 
@@ -50,8 +51,8 @@ from ..errors import LightTextureError, UsageError
 
 MAX_SIZE = 4096                 # texels a side of an input
 FILTER = ("level 0: the light's linear RGB, A = 1; level k >= 1: RGB = sum_t F_k(t) L_t, "
-          "A = sum_t F_k(t) c_t over blocks t of max(1, 2^(k-3)) level-0 texels (mean light L_t, "
-          "covered fraction c_t), F_k(t) = the form factor of block t seen from the height "
+          "A = sum_t F_k(t) c_t over blocks t of max(1, 2^(k-3)) level-0 texels within 256 h_k "
+          "(mean light L_t, covered fraction c_t), F_k(t) = the form factor of block t seen from the height "
           "h_k = 2^k level-0 texels above the level-k texel centre (a clamped cosine's footprint "
           "on the light's plane); the light is 0 outside the quad")
 WIDTHS = "h_k = 2^k level-0 texels (k >= 1); level 0 unfiltered"
@@ -100,24 +101,35 @@ def _block_means(light, block):
     area, the light 0 beyond the image."""
     h, w = light.shape[:2]
     nby, nbx = -(-h // block), -(-w // block)
-    padded = np.zeros((nby * block, nbx * block, 4), np.float64)
+    padded = np.zeros((nby * block, nbx * block, 4), np.float32 if block == 1 else np.float64)
     padded[:h, :w, :3] = light
     padded[:h, :w, 3] = 1.0
     return padded.reshape(nby, block, nbx, block, 4).mean(axis=(1, 3))
 
 
-PAD = 2                         # field corners computed beyond the blocks, for the cubic
+PAD = 2              # field corners computed beyond the blocks, for the cubic
+REACH = 256          # the kernel's reach: 256 h (beyond it, K_h's share of the plane is 1.5e-5)
+LARGE = 4096 ** 2    # FFTs of more points are done in float32 (memory)
 
 
-def _kernel_spectrum(nb, block, h, shape, phase):
-    """rfft2 of the circular kernel Kc[(a - i) mod P] = F(block i seen from corner a + phase),
-    for a - i in [-(nb - 1) - PAD, nb + PAD] on each axis (nb = (blocks y, blocks x))."""
-    edges = [(np.arange(-n - PAD, n + PAD + 1) - f) * float(block) for n, f in zip(nb, phase)]
-    G = corner_form_factor(edges[1][None, :], edges[0][:, None], h)
-    cells = G[1:, 1:] - G[:-1, 1:] - G[1:, :-1] + G[:-1, :-1]       # cell m spans [m, m + 1)
-    iy, ix = ((-np.arange(-n - PAD, n + PAD)) % p for n, p in zip(nb, shape))
-    kernel = np.zeros(shape)
-    kernel[np.ix_(iy, ix)] = cells
+def _offsets(nb, block, h):
+    """(lowest, highest) corner - block offset the kernel reaches on an axis of nb blocks."""
+    reach = int(math.ceil(REACH * h / block)) + 1
+    return -min(nb - 1 + PAD, reach), min(nb + PAD, reach)
+
+
+def _kernel_spectrum(block, h, offsets, shape, phase, dtype):
+    """rfft2 of the circular kernel Kc[(a - i) mod P] = F(block i seen from corner a + phase)
+    for a - i in offsets[axis] (the (lo, hi) of each axis)."""
+    edges = [(np.arange(-hi, -lo + 2) - f) * float(block) for (lo, hi), f in zip(offsets, phase)]
+    iy, ix = ((-np.arange(-hi, -lo + 1)) % p for (lo, hi), p in zip(offsets, shape))
+    kernel = np.zeros(shape, dtype)
+    below = corner_form_factor(edges[1], edges[0][0], h)
+    for start in range(0, len(iy), 256):                 # rows of cells, in bands (memory)
+        G = corner_form_factor(edges[1][None, :], edges[0][start + 1:start + 257, None], h)
+        G = np.concatenate([below[None, :], G])
+        kernel[iy[start:start + 256][:, None], ix[None, :]] = G[1:, 1:] - G[:-1, 1:] - G[1:, :-1] + G[:-1, :-1]
+        below = G[-1]
     return np.fft.rfft2(kernel)
 
 
@@ -127,23 +139,34 @@ def _catmull_rom(t):
                      -1.5 * t3 + 2.0 * t2 + 0.5 * t, 0.5 * t3 - 0.5 * t2], axis=-1)
 
 
-def _filtered_level(means_spectrum, nb, block, k, shape, height, width):
-    """Level k (height >> k, width >> k, 4) from the spectrum of the block means: the sums on
-    the grid of block corners (refined 4 times at level 1, twice at level 2, along an axis
-    whose texel centres miss it: a size not divisible by 2^k), then Catmull-Rom at the texel centres (exact on the grid)."""
+def _filtered_level(light, k, height, width):
+    """Level k (height >> k, width >> k, 4): the sums of the module docstring on the grid of
+    block corners (one FFT convolution per channel; refined 4 times at level 1, twice at
+    level 2, along an axis whose texel centres miss the grid: a size not divisible by 2^k),
+    then Catmull-Rom at the texel centres (exact on the grid)."""
+    block, h = block_width(k), float(1 << k)
+    means = _block_means(light, block)
+    nb = means.shape[:2]
+    offsets = [_offsets(n, block, h) for n in nb]
+    shape = tuple(_fast_length(max(hi + PAD + n, n + PAD - lo + 1)) for n, (lo, hi) in zip(nb, offsets))
+    dtype = np.float32 if shape[0] * shape[1] > LARGE else np.float64
     hk, wk = max(1, height >> k), max(1, width >> k)
     centres = [(np.arange(n) + 0.5) * (size / n) / block for n, size in ((hk, height), (wk, width))]
     refine = [{1: 4, 2: 2}.get(k, 1) if np.any(c % 1) else 1 for c in centres]
     rows, cols = (np.arange(-PAD, n + PAD + 1) for n in nb)
-    field = np.zeros(((len(rows) - 1) * refine[0] + 1, (len(cols) - 1) * refine[1] + 1, 4))
-    for py in range(refine[0]):
-        for px in range(refine[1]):
-            phase = (py / refine[0], px / refine[1])
-            spectrum = means_spectrum * _kernel_spectrum(nb, block, float(1 << k), shape, phase)[..., None]
-            values = np.fft.irfft2(spectrum, s=shape, axes=(0, 1))
-            part = values[np.ix_(rows % shape[0], cols % shape[1])]
-            field[py::refine[0], px::refine[1]] = part[:field[py::refine[0]].shape[0],
-                                                        :field[0, px::refine[1]].shape[0]]
+    field = np.zeros(((len(rows) - 1) * refine[0] + 1, (len(cols) - 1) * refine[1] + 1, 4), dtype)
+    phases = [(py / refine[0], px / refine[1]) for py in range(refine[0]) for px in range(refine[1])]
+    kernels = {}
+    for c in range(4):                   # a channel at a time: one spectrum in memory
+        spectrum = np.fft.rfft2(means[..., c].astype(dtype), s=shape)
+        for (fy, fx) in phases:
+            if (fy, fx) not in kernels or len(phases) > 1:
+                kernels = {(fy, fx): _kernel_spectrum(block, h, offsets, shape, (fy, fx), dtype)}
+            values = np.fft.irfft2(spectrum * kernels[fy, fx], s=shape)
+            target = field[int(round(fy * refine[0]))::refine[0], int(round(fx * refine[1]))::refine[1]]
+            target[..., c] = values[np.ix_(rows % shape[0], cols % shape[1])][:target.shape[0], :target.shape[1]]
+            del values
+        del spectrum
     (y0, wy), (x0, wx) = ((np.floor(c * r).astype(np.int64), _catmull_rom(c * r - np.floor(c * r)))
                           for c, r in zip(centres, refine))
     out = np.zeros((hk, wk, 4))
@@ -157,21 +180,13 @@ def _filtered_level(means_spectrum, nb, block, k, shape, height, width):
 def prefilter_light(light, levels=None):
     """The chain [(h >> k, w >> k, 4) float32, ...] of a light's linear RGB (h, w, 3): level
     0 the light with A = 1, then the boxed normalised convolutions (module docstring)."""
-    light = np.ascontiguousarray(light, np.float64)
+    light = np.ascontiguousarray(light, np.float32)
     height, width = light.shape[:2]
     full = level_count(height, width)
     levels = full if levels is None else levels
-    out = [np.concatenate([light, np.ones((height, width, 1))], axis=2).astype(np.float32)]
-    spectra = {}
+    out = [np.concatenate([light, np.ones((height, width, 1), np.float32)], axis=2)]
     for k in range(1, levels):
-        block = block_width(k)
-        if block not in spectra:
-            means = _block_means(light, block)
-            nb = means.shape[:2]
-            shape = tuple(_fast_length(2 * n + 2 * PAD + 1) for n in nb)
-            spectra[block] = (np.fft.rfft2(means, s=shape, axes=(0, 1)), nb, shape)
-        spectrum, nb, shape = spectra[block]
-        out.append(_filtered_level(spectrum, nb, block, k, shape, height, width))
+        out.append(_filtered_level(light, k, height, width))
     return out
 
 
