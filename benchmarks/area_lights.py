@@ -118,14 +118,37 @@ def textures(hdri):
             "fine text": area_cases.fine_text(size, size)}
 
 
+def ltc_model(tables, NoV, r, quad, texture):
+    """RGB: the LTC's own distribution times the texture integrated over the quad (the
+    midpoint rule in the LTC's space, finer where the distribution is narrow): what a textured
+    LTC would give with the texture integrated exactly instead of fetched once."""
+    from envbake.lighting.ellipse import ltc_basis
+    t1, t2 = (np.ascontiguousarray(t, np.float64) for t in tables)
+    R, magnitude, _ = ltc_basis(t1, t2, N, area_cases.view(NoV), r)
+    local = quad @ R.T
+    nl = np.cross(local[1] - local[0], local[3] - local[0])
+    area = np.linalg.norm(nl)
+    nl /= area
+    h = abs(nl @ local[0]) / math.sqrt(area) * texture.shape[0]
+    sub = int(np.clip(math.ceil(4 / max(h, 1e-3)), 2, 12))
+    n = texture.shape[0] * sub
+    u = (np.arange(n) + 0.5) / n
+    U, V = [a.ravel() for a in np.meshgrid(u, u)]
+    P = local[0] + U[:, None] * (local[1] - local[0]) + V[:, None] * (local[3] - local[0])
+    d = np.linalg.norm(P, axis=1)
+    weight = np.maximum(P[:, 2], 0) / d * np.abs(P @ nl) / (math.pi * d ** 3) * area / U.size
+    return magnitude * (weight[:, None] * naive.bilinear_texture(texture, U, V)).sum(0)
+
+
 def textured_rows(tables, texs, count, grid):
-    """{texture: [(roughness, textured error, untextured error)]} (fractions of the albedo), and
-    [(roughness, Lambert's textured relative error)]."""
+    """{texture: [(roughness, textured error, untextured error, the LTC model's error)]}
+    (fractions of the albedo; the model's on every fourth light), and [Lambert's textured
+    relative error]."""
     import envbake
     chains = {name: envbake.light_texture(t) for name, t in texs.items()}
     out = {name: [] for name in texs}
     lambert = []
-    for r, NoV, quad in area_cases.quad_cases(count):
+    for k, (r, NoV, quad) in enumerate(area_cases.quad_cases(count)):
         v = area_cases.view(NoV)
         a = albedo(r, NoV, grid)
         plain = naive.polygon_ggx(N, v, r * r, quad, grid=grid)
@@ -133,7 +156,9 @@ def textured_rows(tables, texs, count, grid):
         for name, tex in texs.items():
             ref = naive.textured_quad_ggx(N, v, r * r, quad, tex, grid=grid)
             got = envbake.ltc_textured_shade(tables, chains[name], N, v, r, quad)
-            out[name].append((r, float(np.abs(got - ref).mean()) / a, untextured))
+            model = (float(np.abs(ltc_model(tables, NoV, r, quad, tex) - ref).mean()) / a
+                     if k % 4 == 0 else None)
+            out[name].append((r, float(np.abs(got - ref).mean()) / a, untextured, model))
             if name == "photograph":
                 ref = naive.textured_quad_lambert(N, quad, tex, sub=2)
                 if ref.mean() > 1e-4:
@@ -227,14 +252,17 @@ def main():
     texs = textures(hdri)
     rows, lambert = textured_rows(tables, texs, args.count, args.grid)
     lines += ["", f"Textured quads ({TEXTURE_SIZE}^2 textures; error as % of the albedo, mean):", "",
-              "| texture | roughness | cases | textured LTC | untextured LTC | ratio |",
-              "|---|---|---:|---:|---:|---:|"]
+              "| texture | roughness | cases | textured LTC | untextured LTC | ratio | "
+              "the LTC's distribution x the texture, integrated (every 4th light) |",
+              "|---|---|---:|---:|---:|---:|---:|"]
     for name, r in rows.items():
-        tex = area_cases.band_means([(a, b) for a, b, _ in r])
-        plain = area_cases.band_means([(a, c) for a, _, c in r])
+        tex = area_cases.band_means([(a, b) for a, b, _, _ in r])
+        plain = area_cases.band_means([(a, c) for a, _, c, _ in r])
+        model = area_cases.band_means([(a, m) for a, _, _, m in r if m is not None])
         for band in tex:
             lines.append(f"| {name} | {band} | {tex[band][1]} | {100 * tex[band][0]:.3f}% | "
-                         f"{100 * plain[band][0]:.3f}% | {tex[band][0] / plain[band][0]:.2f} |")
+                         f"{100 * plain[band][0]:.3f}% | {tex[band][0] / plain[band][0]:.2f} | "
+                         f"{100 * model[band][0]:.3f}% |")
     lines += ["", f"textured_irradiance (photograph) against the midpoint rule: mean relative "
               f"error {100 * np.mean(lambert):.2f}%, p95 {100 * np.percentile(lambert, 95):.2f}% "
               f"({len(lambert)} lights)"]

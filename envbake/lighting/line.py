@@ -19,12 +19,13 @@ wide one), after clipping the segment to z >= 0. M^-1 maps the ribbon to a ribbo
 width across the plane of the eye and its middle line is W / |M^T o| (o that plane's unit
 normal; normals go by the inverse transpose). M^-1 also widens it next to its distance by
 up to 1/alpha, so a tube that is thin as seen is not always thin in the LTC's space: where
-the mapped width exceeds THIN times the mapped line's distance, the rectangle itself is
-integrated (polygon.py's edge sum), exactly. So:
+the mapped rectangle's width (its whole extent, M^-1 2 R' o) exceeds THIN times the mapped
+line's distance, or the line crosses the horizon, the rectangle itself is integrated
+(polygon.py's edge sum), exactly. So:
 
     +---------------------------------------------------------------------------------+
     |  W' = 2 R' / |M^T o|,  d' = the distance of M^-1 middle line (M = I: Lambert)   |
-    |  F = I(M^-1 middle line, W')       if W' < THIN d'                              |
+    |  F = I(M^-1 middle line, W')   if |M^-1 2 R' o| < THIN d', the line above z = 0 |
     |    = F(M^-1 rectangle)             otherwise                                   |
     |  specular = F (F0 t2.x + (F90 - F0) t2.y),   diffuse = F with M = I             |
     +---------------------------------------------------------------------------------+
@@ -116,11 +117,14 @@ def tube_in(R, p, p0, p1, radius, ltc):
         my = (c10 * ox + c11 * oy + c12 * oz) / det
         mz = (c20 * ox + c21 * oy + c22 * oz) / det
         width /= math.sqrt(mx * mx + my * my + mz * mz)
-    # thin next to its distance (in the mapped space): the line integral; else the rectangle
+    # thin next to its distance in the mapped space and above the horizon: the line integral;
+    # else the rectangle
     ex, ey, ez = qbx - qax, qby - qay, qbz - qaz
     t = min(1.0, max(0.0, -(qax * ex + qay * ey + qaz * ez) / (ex * ex + ey * ey + ez * ez)))
     cx, cy, cz = qax + t * ex, qay + t * ey, qaz + t * ez
-    if width < THIN * math.sqrt(cx * cx + cy * cy + cz * cz):
+    mox, moy, moz = _apply(R, ox, oy, oz)                 # the mapped ribbon's whole extent
+    extent = 2.0 * half * math.sqrt(mox * mox + moy * moy + moz * moz)
+    if qaz > 0.0 and qbz > 0.0 and extent < THIN * math.sqrt(cx * cx + cy * cy + cz * cz):
         return line_form_factor(qax, qay, qaz, qbx, qby, qbz, width)
     corners = np.empty((4, 3))
     for i in range(4):

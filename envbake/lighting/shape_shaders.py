@@ -216,8 +216,10 @@ float envbakeTubeIn(vec3 r0, vec3 r1, vec3 r2, bool ltc, vec3 P, vec3 p0, vec3 p
     vec3 qb = envbakeMap(r0, r1, r2, b);
     vec3 e = qb - qa;
     float t = clamp(-dot(qa, e) / dot(e, e), 0.0, 1.0);
-    if (width < THIN * length(qa + t * e)) return envbakeLineFormFactor(qa, qb, width);
     float halfWidth = radius * sqrt(1.0 - k);
+    if (qa.z > 0.0 && qb.z > 0.0
+        && 2.0 * halfWidth * length(envbakeMap(r0, r1, r2, o)) < THIN * length(qa + t * e))
+        return envbakeLineFormFactor(qa, qb, width);
     vec3 p[4];
     p[0] = envbakeMap(r0, r1, r2, a + halfWidth * o);
     p[1] = envbakeMap(r0, r1, r2, b + halfWidth * o);
