@@ -101,7 +101,7 @@ class SceneLight:
         self.kind = LIGHTS.index(kind)
         quad = light_quad(width, height)
         centre = np.array(LIGHT_CENTRE)
-        u, v = (quad[1] - quad[0]) / 2, (quad[0] - quad[3]) / 2      # +x, up the tilt
+        u, v = (quad[0] - quad[1]) / 2, (quad[0] - quad[3]) / 2      # +x, up the tilt
         # the textured quad's texture reads as an image to the viewer: (0, 0) top left
         self.quad = quad[[1, 0, 3, 2]] if kind == "textured" else quad
         radius = height / 2 if kind == "sphere" else height / 16

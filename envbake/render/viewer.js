@@ -4,8 +4,9 @@
 //   row     preview's grid: dielectric (F0 0.04, white) and gold rows, roughness 0..1 across,
 //           orthographic spheres seen from +Z, the environment behind through a 60 degree pinhole
 //   sphere  one sphere with the roughness, metalness and base colour sliders
-//   floor   the floor y = 0 lit by a rectangular light: Lambert's form factor and the LTC
-//           specular (envbake's polygonal-light functions), when the bake has LTC tables
+//   floor   the floor y = 0 lit by an area light (a rectangle, the same textured, a disk, a
+//           sphere or a tube): Lambert and the LTC specular (envbake's area-light functions),
+//           when the bake has LTC tables
 // The spheres read the chain by split sum, dominant direction or the 4-tap table (lookup).
 // Tone mapping: ACES filmic (Narkowicz 2015) of radiance x 2^EV, then sRGB, as `preview`.
 (function () {
@@ -83,6 +84,22 @@
   const lut = table(bake.lut, bake.lut.data, 2);
   const ltc = bake.ltc ? bake.ltc.data.map((data) => table(bake.ltc, data, 4)) : null;
   const taps = bake.taps ? table(bake.taps, bake.taps.data, 4) : null;
+  // the textured area light's chain (`envbake light-texture` of preview's test texture)
+  const areaLights = bake.areaLights || null;
+  let lightTexture = null;
+  if (areaLights) {
+    lightTexture = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, lightTexture);
+    const texels = halves(areaLights.texture.data);
+    let offset = 0;
+    areaLights.texture.sizes.forEach(([w, h], level) => {
+      gl.texImage2D(gl.TEXTURE_2D, level, gl.RGBA16F, w, h, 0, gl.RGBA, gl.HALF_FLOAT,
+                    texels.subarray(offset, offset + 4 * w * h));
+      offset += 4 * w * h;
+    });
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, areaLights.texture.sizes.length - 1);
+    setFilter(gl.TEXTURE_2D, gl.LINEAR_MIPMAP_LINEAR);
+  }
 
   // ------------------------------------------------------------------------- shaders
 
@@ -151,25 +168,55 @@ vec3 spherePixel(vec2 p)
 #ifdef ENVBAKE_LTC
 uniform sampler2D ltc1;
 uniform sampler2D ltc2;
+uniform sampler2D lightTexture;   // the textured light's chain
+uniform int lightShape;           // 0 quad, 1 textured quad, 2 disk, 3 sphere, 4 tube
 uniform vec3 quad[4];             // centre + u + v, centre - u + v, centre - u - v, centre + u - v
+                                  // (textured: centre - u + v first, u along +x, v downwards)
 uniform vec3 lightCentre;
-uniform vec3 lightU;
-uniform vec3 lightV;
+uniform vec3 lightU;              // half the width along +x (a disk's semi-axis, half a tube)
+uniform vec3 lightV;              // half the height, up the tilt
+uniform float lightRadius;        // a sphere's or a tube's
 uniform float lightRadiance;
 uniform vec3 cameraPosition;
 uniform vec3 cameraForward;
 uniform vec3 cameraRight;
 uniform vec3 cameraUp;
 
-bool hitsLight(vec3 o, vec3 d)
+// whether the ray o + t d (t > 0) meets the light's emitting surface first, and its relative
+// radiance there (a tube's ends are dark)
+bool hitsLight(vec3 o, vec3 d, out vec3 radiance)
 {
+    radiance = vec3(1.0);
+    if (lightShape == 3) {
+        vec3 f = lightCentre - o;
+        float b = dot(f, d);
+        return b > 0.0 && b * b - (dot(f, f) - lightRadius * lightRadius) >= 0.0;
+    }
+    if (lightShape == 4) {
+        float halfLength = length(lightU);
+        vec3 w = lightU / halfLength;
+        vec3 q = o - lightCentre;
+        vec3 dp = d - dot(d, w) * w;
+        vec3 qp = q - dot(q, w) * w;
+        float a = dot(dp, dp), b = 2.0 * dot(dp, qp), c = dot(qp, qp) - lightRadius * lightRadius;
+        float disc = b * b - 4.0 * a * c;
+        if (a == 0.0 || disc < 0.0 || c < 0.0) return false;
+        float t = (-b - sqrt(disc)) / (2.0 * a);
+        float s = dot(q, w) + t * dot(d, w);
+        return t > 0.0 && abs(s) <= halfLength;
+    }
     vec3 normal = cross(lightU, lightV);
     float dn = dot(d, normal);
     if (abs(dn) < 1e-12) return false;
     float t = dot(lightCentre - o, normal) / dn;
     if (t <= 0.0) return false;
     vec3 x = o + t * d - lightCentre;
-    return abs(dot(x, lightU)) <= dot(lightU, lightU) && abs(dot(x, lightV)) <= dot(lightV, lightV);
+    float a = dot(x, lightU) / dot(lightU, lightU);
+    float b = dot(x, lightV) / dot(lightV, lightV);
+    if (lightShape == 2) return a * a + b * b <= 1.0;
+    bool inside = abs(a) <= 1.0 && abs(b) <= 1.0;
+    if (inside && lightShape == 1) radiance = textureLod(lightTexture, vec2(0.5 + 0.5 * a, 0.5 - 0.5 * b), 0.0).rgb;
+    return inside;
 }
 
 vec3 floorPixel(vec2 p)
@@ -177,16 +224,35 @@ vec3 floorPixel(vec2 p)
     float sx = (2.0 * p.x / resolution.x - 1.0) * tanHalfFov;
     float sy = (1.0 - 2.0 * p.y / resolution.y) * tanHalfFov * resolution.y / resolution.x;
     vec3 d = normalize(cameraForward + sx * cameraRight + sy * cameraUp);
-    if (hitsLight(cameraPosition, d)) return vec3(lightRadiance);
+    vec3 seen;
+    if (hitsLight(cameraPosition, d, seen)) return lightRadiance * seen;
     if (d.y >= 0.0) return vec3(0.0);
     vec3 P = cameraPosition - (cameraPosition.y / d.y) * d;
     if (abs(P.x) > 4.0 || P.z < -4.0 || P.z > 2.0) return vec3(0.0);
     vec3 N = vec3(0.0, 1.0, 0.0);
     vec3 V = normalize(cameraPosition - P);
     vec3 q[4] = vec3[4](quad[0], quad[1], quad[2], quad[3]);
-    vec3 diffuse = surfaceAlbedo * envbakePolygonIrradiance(N, P, q);
-    vec3 specular = envbakeLtcSpecular(ltc1, ltc2, N, V, P, roughness, surfaceF0, 1.0, q);
-    return lightRadiance * (diffuse + specular);
+    vec3 diffuse, specular;
+    if (lightShape == 0) {
+        diffuse = vec3(envbakePolygonIrradiance(N, P, q));
+        specular = envbakeLtcSpecular(ltc1, ltc2, N, V, P, roughness, surfaceF0, 1.0, q);
+    } else if (lightShape == 1) {
+        diffuse = envbakeTexturedIrradiance(lightTexture, N, P, q);
+        specular = envbakeLtcTexturedSpecular(ltc1, ltc2, lightTexture, N, V, P, roughness, surfaceF0, 1.0, q);
+    } else if (lightShape == 2) {
+        diffuse = vec3(envbakeDiskIrradiance(N, P, lightCentre, lightU, lightV));
+        specular = envbakeLtcDiskSpecular(ltc1, ltc2, N, V, P, roughness, surfaceF0, 1.0, lightCentre,
+                                          lightU, lightV);
+    } else if (lightShape == 3) {
+        diffuse = vec3(envbakeSphereIrradiance(N, P, lightCentre, lightRadius));
+        specular = envbakeLtcSphereSpecular(ltc1, ltc2, N, V, P, roughness, surfaceF0, 1.0, lightCentre,
+                                            lightRadius);
+    } else {
+        diffuse = vec3(envbakeLineIrradiance(N, P, lightCentre - lightU, lightCentre + lightU, lightRadius));
+        specular = envbakeLtcLineSpecular(ltc1, ltc2, N, V, P, roughness, surfaceF0, 1.0,
+                                          lightCentre - lightU, lightCentre + lightU, lightRadius);
+    }
+    return lightRadiance * (surfaceAlbedo * diffuse + specular);
 }
 #else
 vec3 floorPixel(vec2 p) { return vec3(0.0); }
@@ -248,9 +314,10 @@ void main()
   const LOOKUPS = ["split-sum", "dominant", "multitap"];
   const DEFAULTS = { mode: "row", lookup: "split-sum", width: null, exposure: 0, roughness: 0.5, metalness: 0,
                      base: "#ffffff", background: 0, yaw: 0, pitch: 0,
-                     lightX: 0, lightY: 1.0, lightZ: -3.2, lightW: 2.4, lightH: 0.8 };
+                     lightX: 0, lightY: 1.0, lightZ: -3.2, lightW: 2.4, lightH: 0.8, light: "quad" };
+  const SHAPES = areaLights ? areaLights.shapes : ["quad"];
   const state = Object.assign({}, DEFAULTS);
-  const LIGHT_TILT = 35 * Math.PI / 180;     // towards +z, as preview --area-light
+  const LIGHT_TILT = (areaLights ? areaLights.tiltDegrees : 35) * Math.PI / 180;   // towards +z
   const LIGHT_RADIANCE = 12.0;
   const FLOOR_ALBEDO = 0.2;
   const CAMERA = [0.0, 1.5, 3.0];
@@ -281,12 +348,15 @@ void main()
     return { position, forward, right, up: cross(right, forward) };
   }
 
+  // the light's frame, as preview --area-light's SceneLight builds it
   function light() {
     const centre = [state.lightX, state.lightY, state.lightZ];
     const u = [state.lightW / 2, 0, 0];
     const v = scale([0, Math.cos(LIGHT_TILT), Math.sin(LIGHT_TILT)], state.lightH / 2);
-    return { centre, u, v, quad: [add(add(centre, u), v), add(sub(centre, u), v),
-                                  sub(sub(centre, u), v), sub(add(centre, u), v)] };
+    const quad = [add(add(centre, u), v), add(sub(centre, u), v), sub(sub(centre, u), v),
+                  sub(add(centre, u), v)];
+    return { centre, u, v, radius: state.light === "sphere" ? state.lightH / 2 : state.lightH / 16,
+             quad: state.light === "textured" ? [quad[1], quad[0], quad[3], quad[2]] : quad };
   }
 
   function srgbToLinear(hex) {
@@ -353,6 +423,11 @@ void main()
       gl.uniform3fv(uniforms.lightCentre, l.centre);
       gl.uniform3fv(uniforms.lightU, l.u);
       gl.uniform3fv(uniforms.lightV, l.v);
+      gl.uniform1f(uniforms.lightRadius, l.radius);
+      gl.uniform1i(uniforms.lightShape, SHAPES.indexOf(state.light));
+      gl.activeTexture(gl.TEXTURE5);
+      gl.bindTexture(gl.TEXTURE_2D, lightTexture);
+      gl.uniform1i(uniforms.lightTexture, 5);
       gl.uniform1f(uniforms.lightRadiance, LIGHT_RADIANCE);
       gl.uniform3fv(uniforms.cameraPosition, c.position);
       gl.uniform3fv(uniforms.cameraForward, c.forward);
@@ -381,6 +456,14 @@ void main()
                    "lightX", "lightZ", "lightY", "lightW", "lightH"];
   const backgroundSlider = document.getElementById("background");
   const lookupSelect = document.getElementById("lookup");
+  const shapeSelect = document.getElementById("lightShape");
+  shapeSelect.replaceChildren(...SHAPES.map((name) => {
+    const option = document.createElement("option");
+    option.value = name;
+    option.textContent = name === "textured" ? "textured quad" : name;
+    return option;
+  }));
+  shapeSelect.addEventListener("change", () => set({ light: shapeSelect.value }));
   if (!taps) lookupSelect.querySelector("option[value=multitap]").disabled = true;
   lookupSelect.addEventListener("change", () => set({ lookup: lookupSelect.value }));
   backgroundSlider.max = String(levels - 1);
@@ -401,6 +484,7 @@ void main()
     });
     document.getElementById("lightControls").style.display = state.mode === "floor" ? "" : "none";
     lookupSelect.value = state.lookup;
+    shapeSelect.value = state.light;
     lookupSelect.parentElement.style.display = state.mode === "floor" ? "none" : "";
     document.getElementById("materialControls").style.display = state.mode === "row" ? "none" : "";
     backgroundSlider.parentElement.style.display = state.mode === "floor" ? "none" : "";
@@ -408,8 +492,9 @@ void main()
       row: "The preview's grid: dielectric (F0 0.04, white) above, gold below, roughness 0 .. 1 " +
            "left to right. Drag to turn the view.",
       sphere: "One sphere with the sliders' material. Drag to turn the view.",
-      floor: "A rectangular light (radiance " + LIGHT_RADIANCE + ") over a floor, Lambert + LTC " +
-             "specular. Drag to move the light, shift-drag to turn the view, wheel to resize.",
+      floor: "An area light (" + (state.light === "textured" ? "a textured quad" : state.light) +
+             ", radiance " + LIGHT_RADIANCE + ") over a floor, Lambert + LTC specular. Drag to " +
+             "move the light, shift-drag to turn the view, wheel to resize, t to change its shape.",
     }[state.mode] + (ltc ? "" : " (This bake has no LTC tables: bake with --ltc for the area light.)");
   }
 
@@ -418,6 +503,12 @@ void main()
       if (!(key in DEFAULTS)) throw new Error("envbake view: no setting " + key);
       if (key === "mode" && value === "floor" && !ltc) continue;
       if (key === "lookup" && (!LOOKUPS.includes(value) || (value === "multitap" && !taps))) continue;
+      if (key === "light") {
+        if (!SHAPES.includes(value)) continue;
+        if (value !== state.light && areaLights && !("lightW" in values)) {
+          [state.lightW, state.lightH] = areaLights.sizes[value];      // the shape's own size
+        }
+      }
       state[key] = value;
     }
     state.exposure = Math.min(6, Math.max(-6, state.exposure));
@@ -498,6 +589,7 @@ void main()
     ["l", "specular lookup: split sum / dominant / multi-tap"],
     ["b B", "background level up / down"],
     ["w a s d", "move the light (area light)"],
+    ["t", "area light: quad / textured quad / disk / sphere / tube"],
     ["r", "reset"],
   ];
   document.getElementById("keys").textContent =
@@ -519,6 +611,7 @@ void main()
       "B": { background: Math.max(0, Math.ceil(state.background) - 1) },
       "w": { lightZ: Math.max(-4, state.lightZ - 0.1) }, "s": { lightZ: Math.min(1.5, state.lightZ + 0.1) },
       "a": { lightX: Math.max(-3, state.lightX - 0.1) }, "d": { lightX: Math.min(3, state.lightX + 0.1) },
+      "t": { light: SHAPES[(SHAPES.indexOf(state.light) + 1) % SHAPES.length] },
       "r": Object.assign({}, DEFAULTS, { mode: state.mode, lookup: state.lookup }),
     };
     const change = actions[e.key];

@@ -12,6 +12,8 @@ the data, base64-encoded:
     |  taps    the 4-tap table of envbakeSpecularMultitap, RGBA half floats     |
     |          (a 6-level GGX chain only)                                      |
     |  ltc     the two LTC tables, RGBA half floats, row 0 first (optional)    |
+    |  areaLights.texture  the textured light's chain (area_preview's test    |
+    |          texture through `envbake light-texture`), RGBA half floats     |
     +--------------------------------------------------------------------------+
 
 The "row" scene is `preview`'s sphere grid, pixel for pixel (same layout, 2x2 samples per
@@ -108,12 +110,24 @@ def view_html(bake, ltc=None, size=None, target="the page"):
         payload["ltc"] = {"size": [int(t1.shape[1]), int(t1.shape[0])],
                           "data": [_half_base64(t1, target), _half_base64(t2, target)]}
         payload["shaders"] += "\n" + ltc_functions("glsl", int(t1.shape[0]))
+        payload["areaLights"] = _area_lights(target)
     page = resources.files(__package__).joinpath("viewer.html").read_text("utf-8")
     script = resources.files(__package__).joinpath("viewer.js").read_text("utf-8")
     # JSON inside <script>: no "<" at all, so nothing in it can close or comment the element
     data = json.dumps(payload, separators=(",", ":")).replace("<", "\\u003c")
     parts = {"title": html.escape(title), "data": data, "script": script}
     return re.sub(r"\{\{(title|data|script)\}\}", lambda m: parts[m.group(1)], page)
+
+
+def _area_lights(target):
+    """The "Area light" scene's shapes (area_preview.py's): their frame sizes, and the bundled
+    test texture's chain (`envbake light-texture`'s levels, RGBA half floats, level by level)."""
+    from .area_preview import LIGHT_SIZES, LIGHT_TILT, LIGHTS, SceneLight
+    chain = SceneLight("textured").chain
+    return {"shapes": list(LIGHTS), "sizes": {k: list(v) for k, v in LIGHT_SIZES.items()},
+            "tiltDegrees": LIGHT_TILT,
+            "texture": {"sizes": [[int(lv.shape[1]), int(lv.shape[0])] for lv in chain],
+                        "data": _half_base64(np.concatenate([lv.ravel() for lv in chain]), target)}}
 
 
 def write_view(target, bake, ltc=None, size=None):
