@@ -54,6 +54,7 @@ def test_every_shape_matches_the_area_preview(shapes_session, ltc64, kind):
     linear, _, _ = render(ltc64, WIDTH, split=WIDTH, strips=(0.3,), light=SceneLight(kind))
     got = shapes_session["shots"][kind]
     mean, p999 = _compare(_srgb8(linear), got, shapes_session["folder"], f"shape_{kind}")
+    print(f"{kind}: mean {mean:.3f}, 99.9th percentile {p999:.1f} (8-bit levels)")
     assert mean <= MEAN_TOLERANCE.get(kind, 0.5) and p999 <= P999_TOLERANCE.get(kind, 8), \
         (kind, mean, p999, shapes_session["folder"])
 

@@ -141,7 +141,7 @@ def test_bad_images_one_line_exit_2_nothing_written(tmp_path):
     assert r.exit_code == 2
     with pytest.raises(ValueError, match="NaN"):
         envbake.light_texture(np.full((4, 4, 3), np.nan))
-    with pytest.raises(ValueError, match="levels"):
+    with pytest.raises(envbake.UsageError, match="1 to 3 levels"):
         envbake.light_texture(np.ones((4, 4, 3)), levels=4)
     quad = np.array([[0, 0, 2], [1, 0, 2], [0, 1, 2], [1, 1, 2.0]])           # crosses itself
     chain = envbake.light_texture(np.ones((4, 4, 3)))
@@ -164,9 +164,9 @@ def textures(tmp_path_factory):
 def test_textured_quads_against_brute_force(ltc64, textures):
     """A fifth of the 200 rectangles x three textures (64^2): the textured LTC's error, as a
     fraction of the albedo, per roughness band, beside the untextured LTC's on the same lights.
-    Measured (benchmarks/area_lights.py, docs/area-lights.md): within 3x of the untextured
-    error from roughness 0.33 up; below it, where the lobe sees the texture's detail, the
-    bounds here are the measured errors with a margin."""
+    Within 3x of the untextured error in every band for the gradient, and from roughness 0.33
+    up for all three; below it, where the lobe sees the photograph's and the text's detail,
+    the bounds are the measured errors with a margin (docs/area-lights.md: the shortfall)."""
     chains = {name: envbake.light_texture(t) for name, t in textures.items()}
     rows = {name: [] for name in textures}
     untextured, albedo = [], {}
@@ -180,12 +180,14 @@ def test_textured_quads_against_brute_force(ltc64, textures):
             got = envbake.ltc_textured_shade(ltc64, chains[name], N, v, r, quad)
             rows[name].append((r, float(np.abs(got - ref).mean()) / a))
     plain = area_cases.band_means(untextured)
-    smooth = {"gradient": 0.01, "photograph": 0.02, "fine text": 0.04}
+    # measured here: below 0.33, untextured 0.038%, gradient 0.060%, photograph 0.22%, fine
+    # text 0.93%; above it, every texture within 1.1x of the untextured error
+    detail = {"photograph": 0.004, "fine text": 0.015}
     for name, errors in rows.items():
         bands = area_cases.band_means(errors)
         for band, (error, cases) in bands.items():
             assert cases >= 8
-            if band == "0-0.33":
-                assert error < smooth[name], (name, bands, plain)
+            if band == "0-0.33" and name in detail:
+                assert error < detail[name], (name, bands, plain)
             else:
                 assert error <= 3 * plain[band][0], (name, band, bands, plain)

@@ -165,7 +165,8 @@ def quad_vertices(vertices):
         normal += np.cross(q[i] - centre, q[(i + 1) % 4] - centre)
     size = max(np.linalg.norm(q - centre, axis=1).max(), 1e-300)
     if not np.linalg.norm(normal) > 1e-12 * size * size:
-        raise ShapeError(f"the quad {q.tolist()} is degenerate (no area)")
+        raise ShapeError(f"the quad {q.tolist()} has no area: it is degenerate or crosses itself "
+                         "(give its corners in order around it)")
     normal /= np.linalg.norm(normal)
     if np.abs((q - centre) @ normal).max() > 1e-6 * size:
         raise ShapeError(f"the quad {q.tolist()} is not planar (a corner is "
