@@ -177,10 +177,10 @@ GLOBAL_AFTER = [
 
 
 def _register():
-    from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_ltc, cmd_lut,
-                   cmd_prefilter, cmd_preview, cmd_sh, cmd_view, cmd_warmup)
+    from . import (cmd_bake, cmd_check, cmd_convert, cmd_info, cmd_irradiance, cmd_light_texture,
+                   cmd_ltc, cmd_lut, cmd_prefilter, cmd_preview, cmd_sh, cmd_view, cmd_warmup)
     for module in (cmd_info, cmd_convert, cmd_sh, cmd_irradiance, cmd_prefilter, cmd_lut, cmd_ltc,
-                   cmd_bake, cmd_preview, cmd_view, cmd_check, cmd_warmup):
+                   cmd_light_texture, cmd_bake, cmd_preview, cmd_view, cmd_check, cmd_warmup):
         names = {opt for p in module.command.params for opt in p.opts}
         module.command.params.extend(o for o in GLOBAL_AFTER if not names & set(o.opts))
         cli.add_command(module.command)
