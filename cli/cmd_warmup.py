@@ -53,6 +53,10 @@ JOBS = {
     "methods": (("preview",), ["preview", "{dir}/ll.exr", "--compare-methods", "-o",
                                "{dir}/methods.png", "--width", "96"]),
     "api": (("area",), "api_kernels"),     # the Python API's own (api_kernels below)
+    "light_texture": ((), ["light-texture", "{dir}/ll.exr", "-o", "{dir}/light.dds"]),
+    **{f"area_{shape}": (("area",), ["preview", "{dir}/tables.dds", "--area-light", "--light", shape,
+                                     "-o", f"{{dir}}/area_{shape}.png", "--width", "32"])
+       for shape in ("textured", "disk", "sphere", "tube")},
 }
 
 
@@ -128,14 +132,26 @@ def _tiny_inputs(folder):
 
 def api_kernels(folder):
     """The polygonal-light functions of the Python API, which no command calls on its own."""
+    import numpy as np
     import envbake
     from envbake.pipeline.inputs import read_ltc_tables
     quad = [[-1.0, -1.0, 2.0], [1.0, -1.0, 2.0], [1.0, 1.0, 2.0], [-1.0, 1.0, 2.0]]
     envbake.polygon_irradiance([0.0, 0.0, 1.0], quad)
     envbake.phong_polygon(quad, [0.0, 0.0, 1.0], 8.0, normal=[0.0, 0.0, 1.0])
     envbake.phong_shade([0.0, 0.0, 1.0], [0.0, 0.6, 0.8], 8.0, quad)
-    envbake.ltc_shade(read_ltc_tables(os.path.join(folder, "tables.dds")), [0.0, 0.0, 1.0],
-                      [0.0, 0.6, 0.8], 0.5, quad)
+    tables = read_ltc_tables(os.path.join(folder, "tables.dds"))
+    n, v = [0.0, 0.0, 1.0], [0.0, 0.6, 0.8]
+    envbake.ltc_shade(tables, n, v, 0.5, quad)
+    centre, u, w = [0.0, 0.0, 2.0], [0.5, 0.0, 0.0], [0.0, 0.5, 0.0]
+    envbake.ltc_disk_shade(tables, n, v, 0.5, centre, u, w)
+    envbake.ltc_sphere_shade(tables, n, v, 0.5, centre, 0.5)
+    envbake.ltc_line_shade(tables, n, v, 0.5, [-1.0, 0.0, 2.0], [1.0, 0.0, 2.0], 0.05)
+    envbake.disk_irradiance(n, centre, u, w)
+    envbake.sphere_irradiance(n, centre, 0.5)
+    envbake.line_irradiance(n, [-1.0, 0.0, 2.0], [1.0, 0.0, 2.0], 0.05)
+    chain = envbake.light_texture(np.ones((4, 4, 3), np.float32))
+    envbake.ltc_textured_shade(tables, chain, n, v, 0.5, quad)
+    envbake.textured_irradiance(chain, n, quad)
 
 
 def _run(argv):
