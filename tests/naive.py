@@ -63,27 +63,70 @@ def sample_latlong_bilinear(img, d):
             + img[y0 + 1, x0] * (1 - ax) * ay + img[y0 + 1, x1] * ax * ay)
 
 
-def area_average(img, n, index, sub=8):
+def latlong_reading(img, n):
+    """SPEC.md's level-0 reading of a latlong for an n cube: its texels as boxes where it has
+    at least as many as the cube (6 n^2), else its bilinear interpolant."""
+    return "box" if img.shape[0] * img.shape[1] >= 6 * n * n else "bilinear"
+
+
+def area_average(img, n, index, sub=None, reading=None, chunk=256):
     """SPEC.md's level 0 at flat texel indices `index` of an n x n cube (SPEC's face table):
-    the mean of the bilinear latlong over each texel's solid angle, as sub x sub sub-samples
-    uniform on the face weighted by d(omega)/d(area) = 1/(1 + s^2 + t^2)^(3/2). Returns
-    (mean radiance (K, 3), the sub-samples' luminance min and max (K,), for telling smooth
-    texels)."""
-    face, rest = np.divmod(np.asarray(index), n * n)
-    row, col = np.divmod(rest, n)
+    the latlong's radiance integrated over each texel's solid angle, divided by it, as
+    sub x sub sub-samples uniform on the face weighted by d(omega)/d(area) =
+    1/(1 + s^2 + t^2)^(3/2), each reading the texel it falls in ('box', 64 a side by default)
+    or the bilinear interpolant ('bilinear', 8); `reading` by latlong_reading unless given.
+    Returns (mean radiance (K, 3), the sub-samples' luminance min and max (K,), for telling
+    smooth texels)."""
+    reading = reading or latlong_reading(img, n)
+    sub = sub or (64 if reading == "box" else 8)
+    sample = sample_latlong_nearest if reading == "box" else sample_latlong_bilinear
+    index = np.asarray(index)
+    mean, lo, hi = np.empty((len(index), 3)), np.empty(len(index)), np.empty(len(index))
     off = (np.arange(sub) + 0.5) / sub
-    s = 2 * (col[:, None, None] + off[None, None, :]) / n - 1          # (K, 1, sub) along i
-    t = 2 * (row[:, None, None] + off[None, :, None]) / n - 1          # (K, sub, 1) along j
-    s, t = np.broadcast_arrays(s, t)
-    d = np.empty(s.shape + (3,))
-    for f in range(6):
-        m = face == f
-        d[m] = spec_face_direction(f, s[m], t[m])
-    weight = 1 / (1 + s * s + t * t) ** 1.5
-    values = sample_latlong_bilinear(img, d)
-    mean = (values * weight[..., None]).sum((1, 2)) / weight.sum((1, 2))[:, None]
-    lum = values @ np.array([0.2126, 0.7152, 0.0722])
-    return mean, lum.min((1, 2)), lum.max((1, 2))
+    for start in range(0, len(index), chunk):
+        part = slice(start, start + chunk)
+        face, rest = np.divmod(index[part], n * n)
+        row, col = np.divmod(rest, n)
+        s = 2 * (col[:, None, None] + off[None, None, :]) / n - 1          # (K, 1, sub) along i
+        t = 2 * (row[:, None, None] + off[None, :, None]) / n - 1          # (K, sub, 1) along j
+        s, t = np.broadcast_arrays(s, t)
+        d = np.empty(s.shape + (3,))
+        for f in range(6):
+            m = face == f
+            d[m] = spec_face_direction(f, s[m], t[m])
+        weight = 1 / (1 + s * s + t * t) ** 1.5
+        values = sample(img, d)
+        mean[part] = (values * weight[..., None]).sum((1, 2)) / weight.sum((1, 2))[:, None]
+        lum = values @ np.array([0.2126, 0.7152, 0.0722])
+        lo[part], hi[part] = lum.min((1, 2)), lum.max((1, 2))
+    return mean, lo, hi
+
+
+def rect_solid_angle(x0, y0, x1, y1):
+    """Solid angle of the face rectangle [x0, x1] x [y0, y1] at distance 1, as two spherical
+    triangles (Van Oosterom & Strackee 1983: tan(omega/2) = |a.(b x c)| / (1 + a.b + b.c + c.a)
+    for unit vectors a, b, c)."""
+    corners = [np.stack(np.broadcast_arrays(x, y, np.ones_like(x * y)), -1)
+               for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+    a, b, c, d = (v / np.linalg.norm(v, axis=-1, keepdims=True) for v in corners)
+
+    def triangle(a, b, c):
+        num = np.abs(np.einsum("...k,...k->...", a, np.cross(b, c)))
+        den = 1 + np.einsum("...k,...k->...", a, b) + np.einsum("...k,...k->...", b, c) \
+            + np.einsum("...k,...k->...", c, a)
+        return 2 * np.arctan2(num, den)
+    return triangle(a, b, c) + triangle(a, c, d)
+
+
+def cube_box_means(faces, n):
+    """A 'gl' cube (6, m, m, 3) with m = 2^k n reduced to n: each texel the mean of its
+    2^k x 2^k texels weighted by their solid angles (rect_solid_angle)."""
+    m = faces.shape[1]
+    k = m // n
+    edges = 2 * np.arange(m + 1) / m - 1
+    omega = rect_solid_angle(edges[None, :-1], edges[:-1, None], edges[None, 1:], edges[1:, None])
+    weighted = (faces * omega[None, :, :, None]).reshape(6, n, k, n, k, 3).sum((2, 4))
+    return weighted / omega.reshape(n, k, n, k).sum((1, 3))[None, :, :, None]
 
 
 def level0_error_picture(path, img, level0):
@@ -93,7 +136,7 @@ def level0_error_picture(path, img, level0):
     n = level0.shape[1]
     w = np.array([0.2126, 0.7152, 0.0722])
     lum = level0[5].astype(np.float64) @ w
-    ref = area_average(img, n, np.arange(5 * n * n, 6 * n * n), sub=6)[0] @ w
+    ref = area_average(img, n, np.arange(5 * n * n, 6 * n * n), sub=8)[0] @ w
     rel = np.clip(np.abs(lum.reshape(-1) - ref) / np.maximum(ref, 1e-6) / 0.02, 0, 1).reshape(n, n)
     shown = np.clip(lum / max(np.percentile(lum, 99), 1e-30), 0, 1) ** (1 / 2.2)
     picture = np.concatenate([shown, rel], axis=1)

@@ -22,9 +22,10 @@ FAILURES = os.environ.get("ENVBAKE_FAILURES", os.path.join(os.path.dirname(__fil
 
 @pytest.mark.parametrize("name", HDRIS)
 def test_level0_is_the_area_average_of_the_source(tmp_path_factory, name):
-    """Level 0 against tests/naive.py's area average (8 x 8 bilinear sub-samples a texel) at
-    1500 texels: mean within 0.1%, and no texel off by 2% where the source is smooth (its
-    sub-samples within 10% of each other)."""
+    """Level 0 against tests/naive.py's area average (the 512 x 256 photograph is coarser
+    than a 256 cube: its bilinear interpolant, 8 x 8 sub-samples a texel) at 1500 texels:
+    mean within 0.1%, and no texel off by 2% where the source is smooth (its sub-samples
+    within 10% of each other)."""
     env = envbake.load_environment(real_hdri(tmp_path_factory, name))
     img = env.pixels.astype(np.float64)
     level0 = envbake.prefilter(env, size=SIZE, levels=1)[0]
@@ -88,8 +89,8 @@ def test_check_fails_a_splatted_level0_and_passes_ours(tmp_path_factory, tmp_pat
         (row,) = [f for f in result.figures if f.level == 0]
         rows[label] = (row, result.passed)
     assert not rows["splatted"][1] and not rows["splatted"][0].passed, rows["splatted"]
-    assert rows["splatted"][0].mean > 0.5, rows["splatted"][0]
-    assert rows["ours"][1] and rows["ours"][0].mean < 0.15, rows["ours"][0]
+    assert rows["splatted"][0].mean > 1.2 * rows["splatted"][0].tolerance, rows["splatted"][0]
+    assert rows["ours"][1] and rows["ours"][0].mean < 0.05, rows["ours"][0]
 
 
 def test_check_reference_is_the_direct_sum_of_the_definition():
@@ -107,16 +108,18 @@ def test_check_reference_is_the_direct_sum_of_the_definition():
 
 
 def test_check_level0_reference_is_the_area_average():
-    """check's level 0 (to_cube with 8 x 8 sub-samples) against tests/naive.py's area average
-    (16 x 16 sub-samples), every texel: a direction-coded map shrunk to a 16 x 16 cube, and a
-    sky with a sun (30,000 x) on a 64 x 64 cube, whose energy it keeps."""
+    """check's level 0 (reference.level0: 24 x 24 sub-samples a texel) against tests/naive.py's
+    area average, every texel, read both ways: a direction-coded map shrunk to a 32 x 32 cube
+    (boxes: the map has more texels), and a 64 x 32 sky with a sun (30,000 x) on a 32 x 32
+    cube (its bilinear interpolant), whose energy it keeps."""
     from conftest import direction_coded
     from test_prefilter import _sky_sun
     w = np.array([0.2126, 0.7152, 0.0722])
-    for img, n, worst in ((direction_coded(g.latlong_directions(256, 128)).astype(np.float32), 16, 0.05),
-                          (_sky_sun(256), 64, None)):
-        got = reference.level0(Environment("latlong", img), n, "gl").reshape(-1, 3) @ w
-        want = naive.area_average(img.astype(np.float64), n, np.arange(6 * n * n), sub=16)[0] @ w
+    for img, n, worst in ((direction_coded(g.latlong_directions(256, 128)).astype(np.float32), 32, 0.05),
+                          (_sky_sun(64), 32, None)):
+        index = np.arange(6 * n * n)
+        got = reference.level0(Environment("latlong", img), n, "gl", index) @ w
+        want = naive.area_average(img.astype(np.float64), n, index)[0] @ w
         rel = np.abs(got - want) / np.maximum(want, 1e-3 * want.mean())
         assert rel.mean() < 2e-3, rel.mean()
         assert worst is None or rel.max() < worst, rel.max()

@@ -7,8 +7,9 @@ values are fractions of F0 in [0, 1], reports the absolute error instead.
 
 References, all in the world frame of the source with the frame options given, none of them
 made with the baker's split, points, trees or samples (reference.py):
-- specular level 0: the source area-resampled onto the file's lattice (8 x 8 sub-samples a
-  texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
+- specular level 0: the source's area average over each texel of the file's lattice (boxes
+  where the source has at least as many texels, else its bilinear interpolant; 24 x 24
+  sub-samples a texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
 - irradiance: E/pi by direct clamped-cosine convolution of the source (harmonics.irradiance_at);
 - SH: the projection of the source; both rows compared through the irradiance they evaluate
   to at 6 x 16 x 16 directions, `radiance` as (A_l/pi) L_lm and `irradiance` as stored against
@@ -32,6 +33,7 @@ from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance
 from ..lighting.lut import brdf_lut, multiscatter_layout
 from ..lighting.roughness import level_roughness
 from ..sphere.geometry import cube_directions, texel_directions
+from ..sphere.resample import to_cube
 from . import detection, reference
 from .measure import relative_errors, sample_texels, summarise
 from ..pipeline.baking import file_sha256
@@ -44,9 +46,10 @@ MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh"
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 # Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
-# but the area average. envbake's is within ~0.1% of check's; point-splatted hot texels (a
-# grid of 1, 2 or 3 columns of points a texel) measured 0.95% on the forest HDRI.
-LEVEL0_TOLERANCE = 0.5           # percent, at most --tolerance
+# but the area average. envbake's is within 0.02% of check's on the forest HDRI; point-
+# splatted hot texels (a grid of 1, 2 or 3 columns of points a texel) measured 0.38%, a
+# cube input blurred by (1, 6, 1)/8 about 15%.
+LEVEL0_TOLERANCE = 0.25          # percent, at most --tolerance
 LUT_REFERENCE_SAMPLES = 8192
 
 
@@ -261,10 +264,15 @@ class Reference:
         self._level0 = {}
 
     def level0_cube(self, n, lattice):
-        """Specular level 0 of face n on `lattice` (6, n, n, 3)."""
+        """Specular level 0 of face n on `lattice` (6, n, n, 3), whole (for detection.py)."""
         if (n, lattice) not in self._level0:
-            self._level0[n, lattice] = reference.level0(self.env, n, lattice)
+            self._level0[n, lattice] = to_cube(self.env, n, lattice)
         return self._level0[n, lattice]
+
+    def level0(self, n, lattice, index):
+        """Specular level 0 of face n on `lattice` at flat texel indices `index` (K, 3), by
+        the sub-sampled definition (reference.level0)."""
+        return reference.level0(self.env, n, lattice, index)
 
     def specular(self, dirs, alpha, exponent=0):
         return reference.specular(self._texels, dirs, alpha, exponent)
@@ -298,8 +306,8 @@ def specular_figures(f, levels, lattice, ref, samples):
                                  f"{len(f.roughness)} roughness values")
             r = (f.roughness[level] if f.roughness is not None
                  else level_roughness("envbake", level, len(levels)))
-            expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64)
-                        if level == 0 else ref.specular(dirs, r * r))
+            expected = (ref.level0(n, lattice, index) if level == 0
+                        else ref.specular(dirs, r * r))
             label = f"{r:.3g}"
             kind = "specular"
         rows.append(LevelFigure(f.name, kind, level, n, label,

@@ -1,9 +1,10 @@
 """The definitions of SPEC.md evaluated on a source, for `envbake check`, independently of how
 the baker computes them: no hot/residual split, no points, trees, splats or sample sets.
 
-- Specular level 0: the source area-resampled onto the file's lattice (sphere/resample.py's
-  to_cube, with 8 x 8 bilinear sub-samples a texel where the baker uses 4 x 4); to_cube is
-  tested against tests/naive.py's numpy area average.
+- Specular level 0: the source's area average over each texel of the file's lattice, read as
+  boxes or as its bilinear interpolant by the rule of sphere/resample.py (reading()), from
+  LEVEL0_SUB_SAMPLES^2 sub-samples a texel (resample.subsampled), not the baker's exact
+  overlaps or its symmetries; tested against tests/naive.py's area average.
 - Specular level i >= 1, alpha = r_i^2 (or every level of a Phong bake, with (r.l)+^n_i in
   place of D(h)(r.l)+): the definition summed over the source's own texels, each at its
   centre with its solid angle,
@@ -25,15 +26,16 @@ import numpy as np
 
 from ..lighting.specular import _direct_at, lobe_width
 from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_directions, latlong_solid_angles
-from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
+from ..sphere.resample import Source, downsample_cube, downsample_latlong, subsampled, to_cube
 
-LEVEL0_SAMPLES = 8          # sub-samples a texel side of check's level 0
+LEVEL0_SUB_SAMPLES = 24     # sub-samples a texel side of check's level 0
 TEXELS_PER_LOBE = 16.0      # source texels at most 1/16 of the lobe across
 
 
-def level0(env, n, lattice):
-    """Specular level 0 of face n on `lattice`: the source's area average per texel."""
-    return to_cube(env, n, lattice, min_samples=LEVEL0_SAMPLES)
+def level0(env, n, lattice, index):
+    """Specular level 0 of face n on `lattice` at flat texel indices `index` (K, 3): the
+    source's area average per texel, by sub-samples."""
+    return subsampled(env, "cube", n, lattice, index=index, k=LEVEL0_SUB_SAMPLES)
 
 
 class SourceTexels:
@@ -66,8 +68,7 @@ class SourceTexels:
         img = np.ascontiguousarray(env.pixels, np.float32)
         if env.kind == "cube" and getattr(env, "lattice", "gl") == "exr":
             # OpenEXR's lattice has no exact 2x2 reduction: its area average on the 'gl' lattice
-            img = to_cube(Source("cube", img, "exr"), 1 << max(0, img.shape[1].bit_length() - 1),
-                          min_samples=LEVEL0_SAMPLES)
+            img = to_cube(Source("cube", img, "exr"), 1 << max(0, img.shape[1].bit_length() - 1))
         return img, env.kind
 
     def _points(self, img, kind):

@@ -11,11 +11,11 @@ texel of direction r stores (SPEC.md)
 
 The weight D(h)(r.l)+ depends only on the angle between r and l, so P is a convolution of
 the sphere with a zonal kernel. Everything starts from one area resampling of the source
-onto a cube (sphere/resample.py: each texel the mean of the bilinear source over its solid
-angle, 4 x 4 sub-samples or more). Then, per level:
+onto a cube (sphere/resample.py: each texel the source's exact area average). Then, per level:
 
-- Level 0 (alpha = 0) is that cube itself, reduced to the level's size: area-exact, with no
-  split, no points and no splats.
+- Level 0 (alpha = 0) is that cube itself (or the source resampled at the level's size):
+  area-exact, with no split, no points and no splats; a cube on the output's lattice is
+  its own level 0.
 - Wide lobes (r >= 0.4 at the default sizes, Split.mip_points): P summed directly over an
   energy mip of the whole environment whose texels are at most 1/3 of the lobe across, each
   texel's energy at its luminance-weighted centre (energy_mips), so a sun stays where it is:
@@ -75,7 +75,6 @@ MEDIAN_RATIO = 8.0     # but never below MIN_HOT_RATIO x the mean
 MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
 LOBES = ("ggx", "phong")
 DEFAULT_SAMPLES = 128   # per texel of a sampled level (error ~1/sqrt(samples))
-LEVEL0_SAMPLES = 4      # sub-samples per texel side at least, for an area-exact level 0
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
 MAX_SOURCE_SIZE = 512
@@ -484,9 +483,9 @@ class Split:
     def level0(self, size, lattice="gl"):
         """Level 0 (alpha = 0, the environment itself) of face `size` on `lattice`, area-
         resampled from the whole source: the hot/residual split plays no part in it."""
-        if lattice == "gl":
-            return reduce_cube(self.full, size)
-        return to_cube(self.source, size, lattice, min_samples=LEVEL0_SAMPLES)
+        if lattice == "gl" and size == self.full.shape[1]:
+            return self.full
+        return to_cube(self.source, size, lattice)
 
     def mip_points(self, m):
         """The whole environment's m x m energy mip as points (energy_mips)."""
@@ -567,7 +566,7 @@ def split_environment(env, size, source_size, clamp=None):
         lum = np.tensordot(pixels, weights.astype(np.float32), axes=([-1], [0]))
         pixels = (pixels * np.minimum(1.0, clamp / np.maximum(lum, 1e-30))[..., None]).astype(np.float32)
     source = Source(env.kind, pixels, env.lattice, env.frame)
-    full = to_cube(source, max(size, source_size, MOMENT_SIZE), min_samples=LEVEL0_SAMPLES)
+    full = to_cube(source, max(size, source_size, MOMENT_SIZE))
     residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, source_size), weights)
     pyramid = cube_pyramid(residual)
     return Split(pyramid, hot_dirs, hot_energy, weights, full, source)

@@ -1,29 +1,40 @@
-"""Sampling and reprojection of environments: latlong <-> cube, with area filtering.
+"""Reprojection of environments between latlongs and cube maps, and the samplers of cube pyramids.
 
-Cube maps on the 'gl' lattice are sampled through *padded* faces: each face carries a one-texel border filled from
-its neighbours, so a bilinear lookup never has to leave its face and there are no seams at cube
-edges. A stack of padded cube levels (a pyramid) is stored flat, with per-level offsets and face
-sizes, so the same sampler serves one cube and a whole mip chain.
+Every reprojection (specular level 0, `convert`, check's references) is an area average:
+each output texel holds the source's radiance integrated over the texel's solid angle,
+divided by that solid angle (SPEC.md), the source read
 
-OpenEXR's faces ('exr' lattice) hold their edges, so a bilinear lookup stays inside a face
-without padding.
+- as boxes (each texel constant over its area) where it has at least as many texels as the
+  output: a cube on the output's lattice comes out as itself, a cube 2^k times larger as
+  exact 2^k x 2^k means, a latlong by exact overlaps (overlap.py);
+- as its bilinear interpolant where it has fewer: a coarse latlong exactly in theta and by
+  Gauss-Legendre in phi (overlap.py), a coarse cube by sub-samples.
 
-Shrinking area-filters: every output texel averages k x k sub-samples over the part of the
-sphere it stands for, weighted by their solid angle, with k chosen so the sub-samples are no
-farther apart than the source texels; each sub-sample is bilinear, so a one-texel sun keeps
-its energy instead of aliasing. Every lookup goes through the environment's frame (world
-direction w reads the file at frame^T w), so rotating or mirroring costs no resampling.
+A latlong with more than MAX_SOURCE_RATIO (16) times the output's texels is first halved by
+exact 2 x 2 means (downsample_latlong) until it has 4 to 16 times as many. Frames that are
+symmetries of the cube (--up, --mirror, quarter turns) only relabel texels; a latlong takes
+any turn about its axis exactly too (its columns shift). Anything else (a cube turned by another
+angle, latlong to latlong) is sub-sampled: SUB_SAMPLES box or bilinear reads a texel side.
+
+Cube maps on the 'gl' lattice are sampled through *padded* faces: each face carries a
+one-texel border filled from its neighbours, so a bilinear lookup never has to leave its face
+and there are no seams at cube edges. A stack of padded cube levels (a pyramid) is stored
+flat, with per-level offsets and face sizes, so the same sampler serves one cube and a whole
+mip chain.
 """
+import itertools
 import math
 from collections import namedtuple
+from functools import lru_cache
 
 import numpy as np
 from numba import njit, prange
 
 from ..config import NJIT, NJIT_PARALLEL
-from .geometry import (EXR, GL, cell_direction, direction_to_face, direction_to_latlong,
-                       direction_to_texel, face_direction, face_rect_solid_angle,
-                       latlong_direction, lattice_code, texel_cell, texel_direction)
+from . import overlap
+from .geometry import (EXR_BASIS, FACE_BASIS, direction_to_face, direction_to_latlong,
+                       directions_to_latlong, directions_to_texel, face_direction,
+                       face_rect_solid_angle, latlong_solid_angles, texel_cells)
 
 
 # --------------------------------------------------------------------------- samplers
@@ -31,77 +42,22 @@ from .geometry import (EXR, GL, cell_direction, direction_to_face, direction_to_
 @njit(**NJIT)
 def sample_latlong(img, x, y, z):
     """Bilinear lookup of a latlong (H, W, 3) image: wraps in u, clamps at the poles."""
+    h, w = img.shape[0], img.shape[1]
     u, v = direction_to_latlong(x, y, z)
-    return _latlong_level(img, 0, img.shape[1], u, v)
-
-
-@njit(**NJIT)
-def _latlong_level(strip, start, w, u, v):
-    """Bilinear lookup at latlong (u, v) of the w columns of `strip` (H, ..., 3) from column
-    `start` (a level of a phi pyramid, or a whole latlong): wraps in u, clamps at the poles."""
-    h = strip.shape[0]
     fx = u * w - 0.5 + w                  # >= 0, so int() is floor
     fy = min(max(v * h - 0.5, 0.0), h - 1.0)
-    ix = int(fx)
-    ax = fx - ix
-    x0 = ix - w                           # in [-1, w - 1]
-    if x0 < 0:
-        x0 += w
-    x1 = x0 + 1 if x0 + 1 < w else 0
-    x0 += start
-    x1 += start
+    x0 = int(fx)
+    ax = fx - x0
+    x0 = x0 % w
+    x1 = (x0 + 1) % w
     y0 = min(int(fy), h - 2) if h > 1 else 0
     ay = fy - y0 if h > 1 else 0.0
     y1 = min(y0 + 1, h - 1)
-    p00 = strip[y0, x0]
-    p10 = strip[y0, x1]
-    p01 = strip[y1, x0]
-    p11 = strip[y1, x1]
-    w00 = (1.0 - ax) * (1.0 - ay)
-    w10 = ax * (1.0 - ay)
-    w01 = (1.0 - ax) * ay
-    w11 = ax * ay
-    return (p00[0] * w00 + p10[0] * w10 + p01[0] * w01 + p11[0] * w11,
-            p00[1] * w00 + p10[1] * w10 + p01[1] * w01 + p11[1] * w11,
-            p00[2] * w00 + p10[2] * w10 + p01[2] * w01 + p11[2] * w11)
-
-
-@njit(**NJIT)
-def sample_latlong_footprint(strip, starts, widths, spacing, x, y, z):
-    """A latlong lookup for a sample that stands for `spacing` radians of the sphere: towards
-    the poles a latlong row's texels narrow as sin(theta), so the sample reads the level of
-    the phi pyramid whose texels are about `spacing` wide (trilinear between two levels),
-    where a plain bilinear lookup would skip texels. Near the equator it is bilinear."""
-    u, v = direction_to_latlong(x, y, z)
-    column = 2.0 * math.pi / widths[0]                 # a texel's width at the equator
-    if spacing * spacing <= column * column * (1.0 - y * y):
-        return _latlong_level(strip, starts[0], widths[0], u, v)
-    texel = column * max(math.sqrt(max(0.0, 1.0 - y * y)), 1e-9)
-    top = widths.shape[0] - 1
-    lod = min(max(math.log2(max(spacing / texel, 1.0)), 0.0), float(top))
-    m0 = int(lod)
-    t = lod - m0
-    r, g, b = _latlong_level(strip, starts[m0], widths[m0], u, v)
-    if t > 0.0 and m0 < top:
-        r1, g1, b1 = _latlong_level(strip, starts[m0 + 1], widths[m0 + 1], u, v)
-        r += (r1 - r) * t
-        g += (g1 - g) * t
-        b += (b1 - b) * t
-    return r, g, b
-
-
-def phi_pyramid(img):
-    """A latlong (H, W, 3) and its halvings in width only (each texel the mean of two
-    neighbours in its row, which have the same solid angle: energy is kept), down to an odd
-    width or 4 texels, side by side in one (H, < 2W, 3) strip: (strip, first column of each
-    level, widths) for sample_latlong_footprint."""
-    levels = [np.ascontiguousarray(img, np.float32)]
-    while levels[-1].shape[1] % 2 == 0 and levels[-1].shape[1] > 4:
-        a = levels[-1]
-        levels.append(0.5 * (a[:, 0::2] + a[:, 1::2]))
-    widths = np.array([lv.shape[1] for lv in levels], np.int64)
-    starts = np.concatenate([[0], np.cumsum(widths)[:-1]]).astype(np.int64)
-    return np.ascontiguousarray(np.concatenate(levels, axis=1), np.float32), starts, widths
+    out = np.empty(3)
+    for c in range(3):
+        out[c] = ((img[y0, x0, c] * (1.0 - ax) + img[y0, x1, c] * ax) * (1.0 - ay)
+                  + (img[y1, x0, c] * (1.0 - ax) + img[y1, x1, c] * ax) * ay)
+    return out[0], out[1], out[2]
 
 
 @njit(**NJIT)
@@ -150,15 +106,6 @@ def sample_cube_trilinear(pyr, offsets, sizes, lod, x, y, z):
         g += (g1 - g) * t
         b += (b1 - b) * t
     return r, g, b
-
-
-@njit(**NJIT)
-def sample_exr_cube(faces, x, y, z):
-    """Bilinear lookup of OpenEXR cube faces (6, n, n, 3) at direction (x, y, z)."""
-    n = faces.shape[1]
-    face, fx, fy = direction_to_texel(EXR, x, y, z, n)
-    f = faces[face]
-    return bilinear_clamped(f, fx, fy, 0), bilinear_clamped(f, fx, fy, 1), bilinear_clamped(f, fx, fy, 2)
 
 
 @njit(**NJIT)
@@ -250,15 +197,17 @@ def downsample_cube(faces):
 
 
 @njit(**NJIT_PARALLEL)
-def downsample_latlong(img):
-    """Halve a latlong (H, W, 3): each output texel the solid-angle-weighted mean of its 2x2."""
+def _downsample_latlong_rows(img, row0, height):
+    """downsample_latlong of rows row0 .. row0 + len(img) of a latlong `height` rows tall
+    (row0 even): each output row depends on its two rows alone, so a strip of a file halves
+    to the same bits as the whole image does."""
     h, w = img.shape[0] // 2, img.shape[1] // 2
-    H = img.shape[0]
     out = np.empty((h, w, 3), np.float32)
     for j in prange(h):
         # row solid angles are proportional to cos(theta0) - cos(theta1)
-        wa = math.cos(math.pi * (2 * j) / H) - math.cos(math.pi * (2 * j + 1) / H)
-        wb = math.cos(math.pi * (2 * j + 1) / H) - math.cos(math.pi * (2 * j + 2) / H)
+        g = row0 + 2 * j
+        wa = math.cos(math.pi * g / height) - math.cos(math.pi * (g + 1) / height)
+        wb = math.cos(math.pi * (g + 1) / height) - math.cos(math.pi * (g + 2) / height)
         for i in range(w):
             for c in range(3):
                 out[j, i, c] = (wa * (img[2 * j, 2 * i, c] + img[2 * j, 2 * i + 1, c])
@@ -267,98 +216,11 @@ def downsample_latlong(img):
     return out
 
 
-# --------------------------------------------------------------------------- reprojection
-
-LATLONG, CUBE_GL, CUBE_EXR = 0, 1, 2        # source / destination modes of the kernel
-
-# What the reprojection reads: an Environment, or this for plain arrays (frame None: identity).
-Source = namedtuple("Source", "kind pixels lattice frame", defaults=("gl", None))
-
-
-def _frame(src):
-    frame = getattr(src, "frame", None)
-    return np.eye(3) if frame is None else np.ascontiguousarray(frame, np.float64)
-
-
-@njit(**NJIT)
-def sample_source(mode, latlong, pyr, offsets, sizes, faces, frame, spacing, x, y, z):
-    """The source's radiance towards world direction (x, y, z), read at frame^T (x, y, z) by
-    a sample standing for `spacing` radians. `latlong` is a phi pyramid (strip, starts,
-    widths)."""
-    sx = frame[0, 0] * x + frame[1, 0] * y + frame[2, 0] * z
-    sy = frame[0, 1] * x + frame[1, 1] * y + frame[2, 1] * z
-    sz = frame[0, 2] * x + frame[1, 2] * y + frame[2, 2] * z
-    if mode == LATLONG:
-        return sample_latlong_footprint(latlong[0], latlong[1], latlong[2], spacing, sx, sy, sz)
-    if mode == CUBE_GL:
-        return sample_cube(pyr, offsets, sizes, 0, sx, sy, sz)
-    return sample_exr_cube(faces, sx, sy, sz)
-
-
-@njit(**NJIT_PARALLEL)
-def _resample(src_mode, src_latlong, pyr, offsets, sizes, src_faces, frame, dst_mode, width,
-              height, k, face0, face1):
-    """Faces face0 .. face1 - 1 of the output (one call a face, so that an interrupt or a
-    progress bar gets a turn between them); a latlong output is face 0."""
-    nfaces = face1 - face0
-    lattice = GL if dst_mode == CUBE_GL else EXR
-    out = np.empty((nfaces, height, width, 3), np.float32)
-    for fj in prange(nfaces * height):
-        face = face0 + fj // height
-        j = fj % height
-        if dst_mode != LATLONG:
-            b0, b1 = texel_cell(lattice, j, height)
-        for i in range(width):
-            acc0 = 0.0
-            acc1 = 0.0
-            acc2 = 0.0
-            wsum = 0.0
-            ka = k
-            kb = k
-            if dst_mode != LATLONG:
-                a0, a1 = texel_cell(lattice, i, width)
-                ac = 0.5 * (a0 + a1)
-                bc = 0.5 * (b0 + b1)
-                qc = 1.0 + ac * ac + bc * bc
-                texel_omega = (a1 - a0) * (b1 - b0) / (qc * math.sqrt(qc))
-            if src_mode == LATLONG and k > 1:
-                # latlong texels narrow by sin(theta) towards the poles: twice as many
-                # sub-samples a side within 17 degrees of them (nearer, where that is not
-                # enough, the phi pyramid filters each lookup)
-                if dst_mode != LATLONG:
-                    x, y, z = texel_direction(lattice, face, i, j, width)
-                else:
-                    x, y, z = latlong_direction((i + 0.5) / width, (j + 0.5) / height)
-                wy = frame[1, 0] * x + frame[1, 1] * y + frame[1, 2] * z      # the file's y
-                sin_theta = math.sqrt(max(0.0, 1.0 - wy * wy))
-                ka = 2 * k if sin_theta < 0.3 else k
-                kb = ka if dst_mode != LATLONG else k
-            # the angle a sub-sample stands for (which level of the phi pyramid it reads)
-            spacing = (math.sqrt(texel_omega / (ka * kb)) if dst_mode != LATLONG
-                       else math.pi / height / kb)
-            for b in range(kb):
-                for a in range(ka):
-                    if dst_mode != LATLONG:
-                        sc = a0 + (a1 - a0) * (a + 0.5) / ka
-                        tc = b0 + (b1 - b0) * (b + 0.5) / kb
-                        x, y, z = cell_direction(lattice, face, sc, tc)
-                        q = 1.0 + sc * sc + tc * tc
-                        w = 1.0 / (q * math.sqrt(q))       # d(omega)/d(area) on the face
-                    else:
-                        u = (i + (a + 0.5) / ka) / width
-                        v = (j + (b + 0.5) / kb) / height
-                        x, y, z = latlong_direction(u, v)
-                        w = math.sin(v * math.pi)
-                    r, g, bl = sample_source(src_mode, src_latlong, pyr, offsets, sizes,
-                                             src_faces, frame, spacing, x, y, z)
-                    acc0 += w * r
-                    acc1 += w * g
-                    acc2 += w * bl
-                    wsum += w
-            out[face - face0, j, i, 0] = acc0 / wsum
-            out[face - face0, j, i, 1] = acc1 / wsum
-            out[face - face0, j, i, 2] = acc2 / wsum
-    return out
+def downsample_latlong(img, row0=0, height=None):
+    """Halve a latlong (H, W, 3): each output texel the solid-angle-weighted mean of its 2x2
+    (energy kept exactly). For a strip of rows, row0 and height say where it lies."""
+    img = np.ascontiguousarray(img, np.float32)
+    return _downsample_latlong_rows(img, row0, img.shape[0] if height is None else height)
 
 
 def pad_pyramid(levels):
@@ -380,86 +242,6 @@ def cube_pyramid(faces, min_size=1):
     return levels
 
 
-_EMPTY_LATLONG = phi_pyramid(np.zeros((1, 2, 3), np.float32))
-_EMPTY_FACES = np.zeros((6, 1, 1, 3), np.float32)
-_EMPTY_PYR = (np.zeros(1, np.float32), np.zeros(1, np.int64), np.zeros(1, np.int64))
-
-
-# Sub-samples per output texel side, per source texel: bilinear sub-samples on a grid that is
-# not aligned with the source grid keep a one-texel sun's energy to ~0.2% at 3 per texel
-# (1 per texel: errors of several percent). Before gathering, exact 2x2 reductions bring the
-# source down to at most MAX_RATIO texels per output texel, which bounds the cost.
-OVERSAMPLING = 3.0
-MAX_RATIO = 2.0
-
-
-def _supersampling(src_texel_angle, dst_texel_angle):
-    ratio = dst_texel_angle / src_texel_angle
-    return 1 if ratio <= 0.5 else max(1, int(math.ceil(OVERSAMPLING * ratio - 1e-9)))
-
-
-def _texel_angle(kind, lattice, n):
-    """About the angle across a texel: a latlong's 2 pi / width; the central texel of a cube
-    face, 2/n radians (2/(n-1) on OpenEXR's lattice)."""
-    if kind == "latlong":
-        return 2 * math.pi / n
-    return 2.0 / max(1, n - 1) if lattice == "exr" else 2.0 / n
-
-
-def _reduced(env, dst_texel_angle):
-    """`env` with exact 2x2 reductions of its pixels while it has more than MAX_RATIO texels
-    per output texel side (an OpenEXR cube first becomes a 'gl' cube of about its size)."""
-    pixels, lattice = env.pixels, getattr(env, "lattice", "gl")
-    if env.kind == "cube" and lattice == "exr":
-        n = pixels.shape[1]
-        if dst_texel_angle / _texel_angle("cube", "exr", n) <= MAX_RATIO:
-            return env
-        m = 1 << (n.bit_length() - 1)
-        pixels = to_cube(Source("cube", pixels, "exr"), m)
-        lattice = "gl"
-    while True:
-        if env.kind == "cube":
-            n = pixels.shape[1]
-            if n % 2 or dst_texel_angle / _texel_angle("cube", "gl", n) <= MAX_RATIO:
-                break
-            pixels = downsample_cube(np.ascontiguousarray(pixels, np.float32))
-        else:
-            h, w = pixels.shape[:2]
-            if h % 2 or w % 2 or dst_texel_angle / (2 * math.pi / w) <= MAX_RATIO:
-                break
-            pixels = downsample_latlong(np.ascontiguousarray(pixels, np.float32))
-    if pixels is env.pixels:
-        return env
-    return Source(env.kind, pixels, lattice, getattr(env, "frame", None))
-
-
-def _source_args(env):
-    """(mode, latlong, pyramid..., faces, frame, texel angle) of an environment for _resample."""
-    frame = _frame(env)
-    if env.kind == "latlong":
-        img = np.ascontiguousarray(env.pixels, np.float32)
-        return (LATLONG, phi_pyramid(img), *_EMPTY_PYR, _EMPTY_FACES, frame,
-                _texel_angle("latlong", "", img.shape[1]))
-    n = env.pixels.shape[1]
-    if getattr(env, "lattice", "gl") == "exr":
-        return (CUBE_EXR, _EMPTY_LATLONG, *_EMPTY_PYR, np.ascontiguousarray(env.pixels, np.float32),
-                frame, _texel_angle("cube", "exr", n))
-    pyr, offsets, sizes = pad_pyramid([env.pixels])
-    return CUBE_GL, _EMPTY_LATLONG, pyr, offsets, sizes, _EMPTY_FACES, frame, _texel_angle("cube", "gl", n)
-
-
-def to_cube(env, size, lattice="gl", min_samples=1):
-    """Reproject an environment (latlong or cube, any lattice and frame) to world-frame cube
-    faces (6, size, size, 3) on `lattice`. min_samples: sub-samples per texel side at least, so that
-    each texel averages the bilinear source over its area even where the output is finer
-    than the source (3: within ~0.05% of the exact average on photographed HDRIs)."""
-    dst_angle = _texel_angle("cube", lattice, size)
-    *args, src_angle = _source_args(_reduced(env, dst_angle))
-    k = max(min_samples, _supersampling(src_angle, dst_angle))
-    dst = CUBE_GL if lattice_code(lattice) == GL else CUBE_EXR
-    return np.concatenate([_resample(*args, dst, size, size, k, face, face + 1) for face in range(6)])
-
-
 def from_openexr_latlong(img):
     """An OpenEXR latlong (envmap = latlong, ImfEnvmap's LatLongMap: the centre looks down +Z,
     x = 0 and x = W-1 both lie on the seam, y = 0 and y = H-1 on the poles) bilinearly
@@ -479,9 +261,344 @@ def from_openexr_latlong(img):
     return (top * (1 - ay) + bottom * ay).astype(np.float32)
 
 
+# --------------------------------------------------------------------------- reprojection
+
+# What the reprojection reads: an Environment, or this for plain arrays (frame None: identity).
+Source = namedtuple("Source", "kind pixels lattice frame", defaults=("gl", None))
+
+BOX, BILINEAR = "box", "bilinear"
+SUB_SAMPLES = 4              # sub-samples a texel side where nothing exact applies (at least)
+
+
+def reading(source_texels, output_texels):
+    """How a source is read for an area average: as boxes where it has at least as many
+    texels as the output, else as its bilinear interpolant."""
+    return BOX if source_texels >= output_texels else BILINEAR
+
+
+def source_texels(kind, shape):
+    return shape[0] * shape[1] if kind == "latlong" else 6 * shape[1] * shape[1]
+
+
+def _frame(src):
+    frame = getattr(src, "frame", None)
+    return np.eye(3) if frame is None else np.asarray(frame, np.float64)
+
+
+def lattice_edges(n, lattice):
+    """The n + 1 face coordinates between a lattice's texels, in the 'gl' orientation (both
+    lattices are symmetric: edge n - k = -edge k)."""
+    lo, hi = texel_cells(n, lattice)
+    return np.concatenate([lo, hi[-1:]])
+
+
+def to_gl_orientation(faces, lattice):
+    """OpenEXR's faces (6, n, n, C) flipped into the 'gl' table's orientation (left-right on
+    +-X and +-Z, top-bottom on +-Y); 'gl' faces as they are. Its own inverse."""
+    if lattice == "gl":
+        return faces
+    out = np.array(faces)
+    for face in range(6):
+        out[face] = faces[face][::-1] if face in (2, 3) else faces[face][:, ::-1]
+    return out
+
+
+SIGNED_PERMUTATIONS = [np.eye(3)[list(order)] * np.array(signs, float)[:, None]
+                       for order in itertools.permutations(range(3))
+                       for signs in itertools.product((1, -1), repeat=3)]
+
+
+def signed_permutation(frame):
+    """The frame as an exact signed permutation (a symmetry of every cube lattice), or None."""
+    rounded = np.round(frame)
+    exact = np.allclose(frame, rounded, atol=1e-12) and (np.abs(rounded).sum(0) == 1).all()
+    return rounded if exact else None
+
+
+def latlong_frame(frame):
+    """(P, theta) with frame = P R(theta): P a signed permutation, R(theta) a turn about the
+    file's +Y (frames.rotation_about_y), theta as near 0 as can be; None when the frame does
+    not keep the file's y axis on a world axis."""
+    best = None
+    for p in SIGNED_PERMUTATIONS:
+        r = p.T @ frame
+        if not (abs(r[1, 1] - 1.0) < 1e-12 and abs(np.linalg.det(r) - 1.0) < 1e-9):
+            continue
+        theta = math.atan2(r[0, 2], r[0, 0])
+        if best is None or abs(theta) < abs(best[1]) - 1e-15:
+            best = (p, theta)
+    return best
+
+
+def relabel(faces, permutation):
+    """Faces (6, n, n, C) of a cube on a symmetric lattice, 'gl' orientation, seen through
+    world = permutation @ file: texel A of the result is texel permutation^T A of `faces`."""
+    if np.array_equal(permutation, np.eye(3)):
+        return faces
+    n = faces.shape[1]
+    face, j, i = (a.ravel() for a in np.meshgrid(np.arange(6), np.arange(n), np.arange(n),
+                                                 indexing="ij"))
+    f2, i2, j2 = overlap.map_texels(overlap.face_map(permutation.T), n, face, i, j)
+    return faces.reshape(6 * n * n, -1)[(f2 * n + j2) * n + i2].reshape(faces.shape)
+
+
+MAX_SOURCE_RATIO = 16        # a latlong with more texels than this times the output's is halved
+
+
+def reduced_latlong(img, output_texels):
+    """Exact 2 x 2 halvings (downsample_latlong) of a latlong while it has more than
+    MAX_SOURCE_RATIO times the output's texels: it ends with 4 to 16 times as many, and
+    the overlaps to compute stay about that many."""
+    while (img.shape[0] % 2 == 0 and img.shape[1] % 2 == 0
+           and img.shape[0] * img.shape[1] > MAX_SOURCE_RATIO * output_texels):
+        img = downsample_latlong(img)
+    return img
+
+
+@lru_cache(maxsize=8)
+def _latlong_weights(width, height, phase, n, lattice, mode):
+    """The weights of a latlong (left column edge at phi = phase) in the texels of an n cube
+    ('gl' orientation, `lattice`'s edges), for the orbits' representatives: (reps, maps,
+    indptr, rows, cols, weight normalised per texel, raw solid angles)."""
+    reps, maps = overlap.orbits(n, width, phase)
+    edges = lattice_edges(n, lattice)
+    face, i, j = reps[:, 0], reps[:, 1], reps[:, 2]
+    build = overlap.box_weights if mode == BOX else overlap.bilinear_weights
+    texel, rows, cols, weight = build(width, height, phase, face, edges[i], edges[i + 1],
+                                      edges[j], edges[j + 1])
+    indptr = overlap.csr(texel, len(reps))
+    normalised = weight / np.bincount(texel, weight, minlength=len(reps))[texel]
+    return reps, maps, indptr, rows, cols, normalised, weight
+
+
+def _apply(mode, weights, n, width, height, cube, latlong, total, normalised=True):
+    reps, maps, indptr, rows, cols, normal, raw = weights
+    done = np.zeros(6 * n * n, np.bool_)
+    overlap.apply_orbits(mode, reps, maps, indptr, rows, cols, normal if normalised else raw, n,
+                         width, height, cube, latlong, total, done)
+    if not done.all():
+        raise AssertionError("the symmetries missed a texel")     # an internal invariant
+
+
+def _latlong_to_cube(img, frame, n, lattice, how=None):
+    split = latlong_frame(frame)
+    if split is None:
+        return None
+    permutation, theta = split
+    img = reduced_latlong(img, 6 * n * n)
+    h, w = img.shape[:2]
+    weights = _latlong_weights(w, h, -math.pi - theta, n, lattice,
+                               how or reading(h * w, 6 * n * n))
+    cube = np.empty((6 * n * n, 3), np.float32)
+    _apply(overlap.GATHER, weights, n, w, h, cube,
+           np.ascontiguousarray(img.reshape(-1, 3), np.float32), np.zeros((1, 4)))
+    return to_gl_orientation(relabel(cube.reshape(6, n, n, 3), permutation), lattice)
+
+
+def _cube_box(faces, src_edges, n, dst_edges, cells=1 << 21):
+    """Exact box overlap of a cube (6, m, m, 3, 'gl' orientation, face edges src_edges) onto
+    the texels of another on the same faces: each merged cell of the two grids lies in one
+    texel of each, its solid angle exact (face_rect_solid_angle's formula, vectorised)."""
+    merged = np.union1d(src_edges, dst_edges)
+    mid = 0.5 * (merged[:-1] + merged[1:])
+    src_of = np.clip(np.searchsorted(src_edges, mid) - 1, 0, len(src_edges) - 2)
+    dst_of = np.clip(np.searchsorted(dst_edges, mid) - 1, 0, n - 1)
+    starts = np.flatnonzero(np.r_[True, np.diff(dst_of) > 0])
+
+    def corner(x, y):
+        return np.arctan2(x * y, np.sqrt(x * x + y * y + 1.0))
+    out = np.empty((6, n, n, 3), np.float32)
+    rows = max(1, int(cells * n / len(mid) ** 2))          # a band's merged cells about `cells`
+    for b0 in range(0, n, rows):                       # destination rows, a band at a time
+        band = slice(starts[b0], starts[b0 + rows] if b0 + rows < n else len(mid))
+        t0, t1 = merged[:-1][band, None], merged[1:][band, None]
+        s0, s1 = merged[None, :-1], merged[None, 1:]
+        omega = corner(s1, t1) - corner(s0, t1) - corner(s1, t0) + corner(s0, t0)
+        area = np.add.reduceat(np.add.reduceat(omega, starts, axis=1),
+                               starts[b0:b0 + rows] - starts[b0], axis=0)
+        for face in range(6):
+            src = faces[face][src_of[band]][:, src_of].astype(np.float64) * omega[..., None]
+            summed = np.add.reduceat(np.add.reduceat(src, starts, axis=1),
+                                     starts[b0:b0 + rows] - starts[b0], axis=0)
+            out[face, b0:b0 + rows] = summed / area[..., None]
+    return out
+
+
+def _cube_to_cube(faces, lattice_in, frame, n, lattice):
+    permutation = signed_permutation(frame)
+    if permutation is None:
+        return None
+    faces = relabel(to_gl_orientation(faces, lattice_in), permutation)
+    m = faces.shape[1]
+    if m == n and lattice_in == lattice:
+        out = np.array(faces, np.float32)                  # on the output's lattice: itself
+    elif reading(6 * m * m, 6 * n * n) == BOX:
+        out = _cube_box(faces, lattice_edges(m, lattice_in), n, lattice_edges(n, lattice))
+    else:
+        return None
+    return to_gl_orientation(np.ascontiguousarray(out, np.float32), lattice)
+
+
+def to_cube(env, size, lattice="gl", how=None):
+    """Reproject an environment (latlong or cube, any lattice and frame) to world-frame cube
+    faces (6, size, size, 3) on `lattice`: each texel the area average of the source (see the
+    module docstring); how = BOX or BILINEAR reads a latlong so whatever reading() says."""
+    pixels, frame = env.pixels, _frame(env)
+    if env.kind == "latlong":
+        out = _latlong_to_cube(pixels, frame, size, lattice, how)
+    else:
+        out = _cube_to_cube(pixels, getattr(env, "lattice", "gl"), frame, size, lattice)
+    if out is None:
+        out = subsampled(env, "cube", size, lattice)
+    return np.ascontiguousarray(out, np.float32)
+
+
+def _cube_to_latlong(faces, lattice_in, frame, width):
+    """A cube finer than the latlong, read as boxes: the latlong-cube overlaps of
+    _latlong_weights scattered onto the latlong's texels."""
+    permutation = signed_permutation(frame)
+    height = width // 2
+    n = faces.shape[1]
+    if permutation is None or reading(6 * n * n, width * height) != BOX:
+        return None
+    faces = relabel(to_gl_orientation(faces, lattice_in), permutation)
+    total = np.zeros((width * height, 4))
+    _apply(overlap.SCATTER, _latlong_weights(width, height, -math.pi, n, lattice_in, BOX), n,
+           width, height, np.ascontiguousarray(faces.reshape(-1, 3), np.float32),
+           np.zeros((1, 3), np.float32), total, normalised=False)
+    return (total[:, :3] / total[:, 3:]).astype(np.float32).reshape(height, width, 3)
+
+
 def to_latlong(env, width):
     """Reproject an environment to a world-frame latlong `width` x `width/2`."""
-    dst_angle = 2 * math.pi / width
-    *args, src_angle = _source_args(_reduced(env, dst_angle))
-    k = _supersampling(src_angle, dst_angle)
-    return _resample(*args, LATLONG, width, width // 2, k, 0, 1)[0]
+    out = None
+    if env.kind == "cube":
+        out = _cube_to_latlong(env.pixels, getattr(env, "lattice", "gl"), _frame(env), width)
+    if out is None:
+        out = subsampled(env, "latlong", width)
+    return out
+
+
+# --------------------------------------------------------------------------- sub-sampled
+
+def _cube_subsamples(n, lattice, index, k):
+    """Directions (K, k^2, 3) and weights d(omega)/d(area) of k x k sub-samples uniform over
+    cube texels at flat indices `index` of an n cube on `lattice`."""
+    face, rest = np.divmod(index, n * n)
+    row, col = np.divmod(rest, n)
+    lo, hi = texel_cells(n, lattice)
+    off = (np.arange(k) + 0.5) / k
+    a = lo[col][:, None, None] + (hi - lo)[col][:, None, None] * off[None, None, :]
+    b = lo[row][:, None, None] + (hi - lo)[row][:, None, None] * off[None, :, None]
+    a, b = np.broadcast_arrays(a, b)
+    basis = (FACE_BASIS if lattice == "gl" else EXR_BASIS)[face]
+    d = basis[:, None, None, 0] + a[..., None] * basis[:, None, None, 1] + b[..., None] * basis[:, None, None, 2]
+    w = 1.0 / (1.0 + a * a + b * b) ** 1.5
+    return d.reshape(len(index), k * k, 3) / np.sqrt(1.0 + a * a + b * b).reshape(len(index), -1, 1), \
+        w.reshape(len(index), k * k)
+
+
+def _latlong_subsamples(width, index, k):
+    height = width // 2
+    row, col = np.divmod(index, width)
+    off = (np.arange(k) + 0.5) / k
+    u = (col[:, None, None] + off[None, None, :]) / width
+    v = (row[:, None, None] + off[None, :, None]) / height
+    u, v = np.broadcast_arrays(u, v)
+    phi, theta = (2.0 * u - 1.0) * math.pi, v * math.pi
+    st = np.sin(theta)
+    d = np.stack([st * np.sin(phi), np.cos(theta), -st * np.cos(phi)], -1)
+    return d.reshape(len(index), k * k, 3), st.reshape(len(index), k * k)
+
+
+def _padded(faces):
+    """'gl' faces (6, n, n, 3) with a one-texel border from their neighbours (as _pad_into):
+    (6, n + 2, n + 2, 3), texel (i, j) at [j + 1, i + 1]."""
+    n = faces.shape[1]
+    out = np.zeros((6, n + 2, n + 2, 3))
+    out[:, 1:-1, 1:-1] = faces
+    ring = [(j, i) for j in range(-1, n + 1) for i in (-1, n)] + \
+           [(j, i) for j in (-1, n) for i in range(0, n)]
+    j, i = np.array(ring).T
+    for face in range(6):
+        axis, s, t = FACE_BASIS[face]
+        sc, tc = 2.0 * (i + 0.5) / n - 1.0, 2.0 * (j + 0.5) / n - 1.0
+        d = axis + sc[:, None] * s + tc[:, None] * t
+        f2, fx, fy = directions_to_texel(d, n, "gl")
+        out[face, j + 1, i + 1] = _bilinear_in_face(faces, f2, fx, fy, clamp=True)
+    return out
+
+
+def _bilinear_in_face(faces, face, fx, fy, clamp):
+    """Bilinear lookups at texel coordinates (fx, fy) of faces[face] (texel (i, j) at (i, j)),
+    clamped to the face's edge texels."""
+    h, w = faces.shape[1], faces.shape[2]
+    fx = np.clip(fx, 0.0, w - 1.0)
+    fy = np.clip(fy, 0.0, h - 1.0)
+    x0 = np.minimum(fx.astype(np.int64), max(w - 2, 0))
+    y0 = np.minimum(fy.astype(np.int64), max(h - 2, 0))
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    ax, ay = (fx - x0)[..., None], (fy - y0)[..., None]
+    return ((faces[face, y0, x0] * (1 - ax) + faces[face, y0, x1] * ax) * (1 - ay)
+            + (faces[face, y1, x0] * (1 - ax) + faces[face, y1, x1] * ax) * ay)
+
+
+def read_source(kind, pixels, lattice, how, d):
+    """The source's radiance at file directions d (..., 3), read as boxes (the texel each
+    direction falls in) or bilinearly (a 'gl' cube through padded faces, so across edges)."""
+    if kind == "latlong":
+        h, w = pixels.shape[:2]
+        u, v = directions_to_latlong(d)
+        if how == BOX:
+            return pixels[np.clip((v * h).astype(np.int64), 0, h - 1),
+                          np.clip((u * w).astype(np.int64), 0, w - 1)]
+        fx = u * w - 0.5
+        fy = np.clip(v * h - 0.5, 0.0, h - 1.0)
+        x0 = np.floor(fx)
+        ax = (fx - x0)[..., None]
+        x0 = x0.astype(np.int64) % w
+        x1 = (x0 + 1) % w
+        y0 = np.minimum(fy.astype(np.int64), max(h - 2, 0))
+        y1 = np.minimum(y0 + 1, h - 1)
+        ay = (fy - y0)[..., None]
+        return ((pixels[y0, x0] * (1 - ax) + pixels[y0, x1] * ax) * (1 - ay)
+                + (pixels[y1, x0] * (1 - ax) + pixels[y1, x1] * ax) * ay)
+    n = pixels.shape[1]
+    face, fx, fy = directions_to_texel(d, n, lattice)
+    if how == BOX:
+        return pixels[face, np.clip(np.floor(fy + 0.5).astype(np.int64), 0, n - 1),
+                      np.clip(np.floor(fx + 0.5).astype(np.int64), 0, n - 1)]
+    if lattice == "exr":
+        return _bilinear_in_face(pixels, face, fx, fy, clamp=True)
+    return _bilinear_in_face(_padded(pixels), face, fx + 1.0, fy + 1.0, clamp=True)
+
+
+def subsampled(env, kind, size, lattice="gl", index=None, k=None, chunk=1 << 20):
+    """The area average (reading() by texel counts) of a cube (size, lattice) or latlong
+    (width size) output, by k x k sub-samples a texel (at least SUB_SAMPLES, and 3 a source
+    texel), each read at frame^T of its direction: the whole output (float32), or (K, 3)
+    float64 at flat texel indices `index`."""
+    frame = _frame(env)
+    pixels = np.asarray(env.pixels, np.float32)
+    src_lattice = getattr(env, "lattice", "gl")
+    count = 6 * size * size if kind == "cube" else size * (size // 2)
+    if env.kind == "latlong":
+        pixels = reduced_latlong(pixels, count)
+    how = reading(source_texels(env.kind, pixels.shape), count)
+    if k is None:
+        across = math.sqrt(source_texels(env.kind, pixels.shape) / count)
+        k = max(SUB_SAMPLES, int(math.ceil(3.0 * across)) if how == BOX else SUB_SAMPLES)
+    whole = index is None
+    index = np.arange(count) if whole else np.asarray(index, np.int64)
+    out = np.empty((len(index), 3))
+    step = max(1, chunk // (k * k))
+    for start in range(0, len(index), step):
+        part = index[start:start + step]
+        d, w = (_cube_subsamples(size, lattice, part, k) if kind == "cube"
+                else _latlong_subsamples(size, part, k))
+        values = read_source(env.kind, pixels, src_lattice, how, d @ frame)
+        out[start:start + step] = (values * w[..., None]).sum(1) / w.sum(1)[:, None]
+    if not whole:
+        return out
+    shape = (6, size, size, 3) if kind == "cube" else (size // 2, size, 3)
+    return out.astype(np.float32).reshape(shape)
