@@ -48,7 +48,7 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
         cubes.append([envbake.irradiance(size=size, coefficients=coefficients, lattice=lattice)])
         meta = {"envbake:window": str(coefficients.window)}
     for path in inputs:
-        env = load(path, environment)
+        env = load(path, environment, working_size=size)
         cubes.append([envbake.irradiance(env, size=size, method=method, window=window,
                                          strength=strength, bands=bands, lattice=lattice)])
     attributes = {"envbake:version": envbake.__version__, "envbake:kind": "irradiance E/pi",

@@ -61,13 +61,13 @@ def command(inputs, output, size, levels, samples, source_size, clamp, lobe, pho
     """
     import envbake
     from envbake.pipeline.outputs import lattice_for, write_cube
-    from envbake.lighting.specular import chain_description, default_levels
+    from envbake.lighting.specular import chain_description, default_levels, largest_face
     from .progress import level_progress
     levels = default_levels(size) if levels is None else levels
     target = output_path(output, inputs, "specular", ".dds")
     cubes = []
     for path in inputs:
-        env = load(path, environment)
+        env = load(path, environment, working_size=largest_face(size, source_size))
         bar = level_progress(levels, f"prefilter {path}")
         try:
             cubes.append(envbake.prefilter(env, size=size, levels=levels, samples=samples,

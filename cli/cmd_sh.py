@@ -32,7 +32,7 @@ def command(input, output, bands, window, strength, format_, environment):
       $ envbake sh data_synthetic/sky_sun.hdr --format glsl > irradiance.glsl
     """
     import envbake
-    env = load(input, environment)
+    env = load(input, environment, working_size=1)
     coefficients = envbake.sh(env, bands=bands, window=window, strength=strength)
     if format_ == "json":
         text = coefficients.to_json()

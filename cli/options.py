@@ -81,13 +81,14 @@ def environment_options(f):
     return wrapper
 
 
-def load(path, environment):
-    """The environment at `path`, read with the environment options."""
+def load(path, environment, working_size=None):
+    """The environment at `path`, read with the environment options (working_size: the
+    largest cube face the command makes, see load_environment; None: the whole image)."""
     from envbake.pipeline.inputs import load_environment
     o = environment
     return load_environment(path, sanitize=o["sanitize"], input_space=o["input_space"],
                             working_space=o["output_space"], rotate=o["rotate"], up=o["up"],
-                            mirror=o["mirror"])
+                            mirror=o["mirror"], working_size=working_size)
 
 
 def file_attributes(environment):

@@ -24,3 +24,8 @@ MAX_SIZE = 16384
 # 32768 texels a side, 2^28 texels (a 16384 x 16384 image; 3 GiB as float RGB).
 MAX_DIMENSION = 32768
 MAX_TEXELS = 1 << 28
+# A latlong read in strips and halved as it comes (pipeline/inputs.py) may be larger: 2^29
+# texels (32768 x 16384), STRIP_ROWS rows at a time, halved no narrower than MIN_WORKING_WIDTH.
+MAX_STRIP_TEXELS = 1 << 29
+STRIP_ROWS = 256
+MIN_WORKING_WIDTH = 4096

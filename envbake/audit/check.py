@@ -32,6 +32,7 @@ from ..lighting.colour import luminance_weights
 from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
 from ..lighting.roughness import level_roughness
+from ..lighting.specular import largest_face
 from ..sphere.geometry import cube_directions, texel_directions
 from ..sphere.resample import to_cube
 from . import detection, reference
@@ -355,9 +356,10 @@ def lut_figures(f, table, single):
 
 # --------------------------------------------------------------------------- the check
 
-def _load_in_frame(source, frame, load_options):
-    """The source, turned into a target bake's engine frame (None: envbake's own)."""
-    env = load_environment(source, **load_options)
+def _load_in_frame(source, frame, working_size, load_options):
+    """The source, turned into a target bake's engine frame (None: envbake's own), read for
+    cube faces up to working_size (load_environment)."""
+    env = load_environment(source, working_size=working_size, **load_options)
     if frame is not None:
         env.frame = frame @ env.frame
     return env
@@ -377,6 +379,8 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
     files = bake_files(bake, source, kind)
     result = CheckResult(os.fspath(bake), source, float(tolerance), int(samples))
     ref = None
+    cubes = {id(f): read_cube_file(f) for f in files if f.kind in ("specular", "irradiance")}
+    working_size = max([largest_face()] + [levels[0].shape[1] for levels, _ in cubes.values()])
     for f in files:
         if f.kind == "lut":
             table = read_lut(f.path)
@@ -384,11 +388,11 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
             rows = lut_figures(f, table, single)
             conventions = lambda: detection.lut_conventions(f.name, table, single)
         else:
-            ref = ref or Reference(_load_in_frame(source, f.frame, load_options))
+            ref = ref or Reference(_load_in_frame(source, f.frame, working_size, load_options))
             if f.kind == "sh":
                 rows, conventions = sh_figures(f, ref)
             else:
-                levels, lattice = read_cube_file(f)
+                levels, lattice = cubes[id(f)]
                 figures = specular_figures if f.kind == "specular" else irradiance_figures
                 rows = figures(f, levels, lattice, ref, samples)
                 conventions = lambda: detection.cube_conventions(f, levels, lattice, ref, samples)

@@ -447,6 +447,12 @@ def plan(size, levels, samples, source_size):
     return rows
 
 
+def largest_face(size=SPECULAR_SIZE, source_size=None):
+    """The largest cube face prefiltering a chain of face `size` resamples the source onto
+    (split_environment's `full`): what load_environment's working_size needs."""
+    return max(size, source_size or MAX_SOURCE_SIZE, MOMENT_SIZE)
+
+
 def check_options(size, levels):
     if size < 1 or size & (size - 1) or size > MAX_SIZE:
         raise UsageError(f"--size {size} is not a power of two from 1 to {MAX_SIZE}")

@@ -20,7 +20,7 @@ from ..io.atomic import write_bytes
 from ..lighting import colour
 from ..sphere import frames
 from ..lighting.specular import (DEFAULT_SAMPLES, chain_description, default_levels,
-                                 default_source_size)
+                                 default_source_size, largest_face)
 from .conventions import CONVENTIONS
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, ltc_tables, prefilter, sh
@@ -96,7 +96,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     for path in inputs:
         path = os.fspath(path)
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                               working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                               working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                               working_size=largest_face(size, source_size))
         sources.append(_source_record(path, env))
         source_sizes.append(source_size or default_source_size(env, size))
         c = sh(env, bands=bands, window=window, strength=strength)
@@ -206,7 +207,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
     os.makedirs(out_dir, exist_ok=True)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                           working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                           working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                           working_size=largest_face(size, source_size))
     frame = np.asarray(target.frame, float)
     env.frame = frame @ env.frame
     source = _source_record(path, env)

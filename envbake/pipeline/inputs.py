@@ -2,19 +2,23 @@
 
 Decoding lives in io/ (images.py through OpenImageIO, dds.py); this module dispatches on the
 file, cuts crosses and strips into faces, refuses or repairs bad texels and converts colour.
+A latlong larger than the outputs need is read in strips and halved as it comes
+(load_environment's working_size).
 """
+import contextlib
 import logging
 import os
 
 import numpy as np
 
+from ..config import MIN_WORKING_WIDTH, STRIP_ROWS
 from ..sphere.environment import Environment
 from ..errors import InputError
-from ..io import babylon_env, dds, images, ktx1, ktx2, layouts
+from ..io import babylon_env, dds, images, ktx1, ktx2, layouts, strips
 from ..lighting import colour
 from ..sphere.frames import frame_matrix
 from ..sphere.geometry import FACE_SHORT
-from ..sphere.resample import from_openexr_latlong
+from ..sphere.resample import MAX_SOURCE_RATIO, downsample_latlong, from_openexr_latlong
 
 log = logging.getLogger("envbake")
 GPU_CONTAINERS = {".dds": dds.read_dds, ".ktx2": ktx2.read_ktx2}
@@ -53,19 +57,39 @@ def texel_counts(pixels):
 def sanitize_pixels(pixels, source, sanitize=False):
     """Refuse NaN/Inf (or with `sanitize`, replace them and negatives with 0, and say how many);
     clamp stray negatives to 0 with a warning, as radiance cannot be negative."""
-    nan, inf, neg = texel_counts(pixels)
+    counts = texel_counts(pixels)
+    pixels = _repaired(pixels, counts)
+    _report(counts, source, sanitize)
+    return pixels
+
+
+def _repaired(pixels, counts):
+    """NaN, Inf and negative texel values (given their counts) replaced with 0."""
+    if any(counts):
+        return np.where(np.isfinite(pixels) & (pixels > 0), pixels, 0).astype(np.float32)
+    return pixels
+
+
+def _report(counts, source, sanitize):
+    """The refusal or warning sanitize_pixels gives for these counts of bad texel values."""
+    nan, inf, neg = counts
     if (nan or inf) and not sanitize:
         raise InputError(f"{source}: {nan} NaN and {inf} Inf texel values; fix the file or "
                          "pass --sanitize to replace them (and negative values) with 0")
     if nan or inf or neg:
-        pixels = np.where(np.isfinite(pixels) & (pixels > 0), pixels, 0).astype(np.float32)
         if sanitize:
             log.warning("%s: replaced %d NaN, %d Inf and %d negative texel values with 0",
                         source, nan, inf, neg)
         else:
             log.warning("%s: clamped %d negative texel values to 0 (radiance cannot be negative)",
                         source, neg)
-    return pixels
+
+
+def _in_space(pixels, input_space, working_space):
+    pixels = colour.convert(pixels, input_space, working_space)
+    if input_space is not None or working_space is not None:
+        pixels = np.maximum(pixels, 0)       # out-of-gamut colours have no negative radiance
+    return np.ascontiguousarray(pixels, np.float32)
 
 
 def _environment_from_image(img, source):
@@ -119,21 +143,82 @@ def read_raw(path):
     return _environment_from_image(pixels, path) + ("gl",)
 
 
+def working_halvings(width, height, working_size):
+    """How many times a latlong is halved as it is read for outputs whose largest cube face
+    is `working_size` (None: never): while it stays at least MIN_WORKING_WIDTH wide and the
+    resampling to that face would halve it anyway (resample.reduced_latlong, whose halvings
+    these are), so every output is the same as from the whole image."""
+    halvings = 0
+    if working_size is None:
+        return 0
+    while (width % 2 == 0 and height % 2 == 0 and width // 2 >= MIN_WORKING_WIDTH
+           and width * height > MAX_SOURCE_RATIO * 6 * working_size * working_size):
+        width, height, halvings = width // 2, height // 2, halvings + 1
+    return halvings
+
+
+def _halved(pixels, halvings, row0=0, height=None):
+    """Rows row0 .. of a latlong `height` rows tall, halved `halvings` times (exact 2 x 2 means)."""
+    height = pixels.shape[0] if height is None else height
+    for _ in range(halvings):
+        pixels = downsample_latlong(pixels, row0, height)
+        row0, height = row0 // 2, height // 2
+    return pixels
+
+
+def _read_latlong_in_strips(rows, halvings, sanitize, input_space, working_space, strip_rows):
+    """A latlong file read STRIP_ROWS rows at a time, each strip treated as load_environment
+    treats a whole image (RGB, bad texels, colour space) and halved `halvings` times: peak
+    memory one strip and the halved image, the same bits as the whole image halved."""
+    step = max(strip_rows // (1 << halvings), 1) << halvings
+    counts = np.zeros(3, np.int64)
+    parts = []
+    for y0 in range(0, rows.height, step):
+        strip = as_rgb(rows.read(y0, min(rows.height, y0 + step)))
+        found = texel_counts(strip)
+        counts += found
+        parts.append(_halved(_in_space(_repaired(strip, found), input_space, working_space),
+                             halvings, y0, rows.height))
+        del strip
+    _report(tuple(int(c) for c in counts), rows.path, sanitize)
+    return np.ascontiguousarray(np.concatenate(parts), np.float32)
+
+
+def _strip_source(rows, working_size):
+    """Halvings a file's plain latlong gets when read in strips, or 0 (read it whole)."""
+    if rows is None or rows.envmap is not None or rows.width != 2 * rows.height:
+        return 0
+    return working_halvings(rows.width, rows.height, working_size)
+
+
 def load_environment(path, sanitize=False, input_space=None, working_space=None, rotate=0.0,
-                     up="y", mirror=None):
+                     up="y", mirror=None, working_size=None, strip_rows=None):
     """Read an environment map: latlong .exr/.hdr, a cross or strip image, an OpenEXR cube env
     map, a DDS or KTX2 cube map or 2D texture, or six face files given as a pattern with '{face}'
     (px nx py ny pz nz). Returns an Environment in `working_space` (default linear sRGB),
     turned into the world frame by rotate/up/mirror (sphere/frames.py; exact, no
-    resampling)."""
+    resampling). working_size: the largest cube face the caller makes from it; a latlong
+    wider than any output needs is then halved by exact 2 x 2 means as it is read
+    (working_halvings), in strips of `strip_rows` rows (default STRIP_ROWS; 0: read whole,
+    then halved), so a huge input never is in memory whole."""
     frame = frame_matrix(rotate, up, mirror)
-    kind, pixels, layout, lattice = read_raw(path)
-    pixels = sanitize_pixels(pixels, os.fspath(path), sanitize)
-    pixels = colour.convert(pixels, input_space, working_space)
-    if input_space is not None or working_space is not None:
-        pixels = np.maximum(pixels, 0)       # out-of-gamut colours have no negative radiance
+    strip_rows = STRIP_ROWS if strip_rows is None else strip_rows
+    path = os.fspath(path)
+    with strips.open_rows(path) if working_size is not None and "{face}" not in path \
+            and extension(path) not in ENGINE_CUBES and extension(path) not in GPU_CONTAINERS \
+            else contextlib.nullcontext() as rows:
+        halvings = _strip_source(rows, working_size)
+        if halvings and strip_rows:
+            kind, layout, lattice = "latlong", "latlong", "gl"
+            pixels = _read_latlong_in_strips(rows, halvings, sanitize, input_space, working_space,
+                                             strip_rows)
+    if not (halvings and strip_rows):
+        kind, pixels, layout, lattice = read_raw(path)
+        pixels = _in_space(sanitize_pixels(pixels, path, sanitize), input_space, working_space)
+        if kind == "latlong":
+            pixels = _halved(pixels, working_halvings(pixels.shape[1], pixels.shape[0], working_size))
     return Environment(kind=kind, pixels=np.ascontiguousarray(pixels, np.float32),
-                       source=os.fspath(path), layout=layout,
+                       source=path, layout=layout,
                        colour_space=colour.canonical_name(working_space), lattice=lattice,
                        frame=frame)
 
