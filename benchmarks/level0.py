@@ -83,29 +83,24 @@ def upsampled(img):
 # --------------------------------------------------------------------------- compile and time
 
 COMPILE = r'''
-import json, sys, time
+import json, math, sys, time
 import numpy as np
-from numba.core import event
-import envbake
-from envbake.sphere.resample import Source, to_cube
-img = np.ones((64, 128, 3), np.float32)
-with event.install_recorder("numba:compile") as rec:
-    t = time.perf_counter()
-    to_cube(Source("latlong", img), 16)                  # box overlaps
-    to_cube(Source("latlong", img[::4, ::4].copy()), 16)  # the bilinear interpolant
-    to_cube(Source("cube", np.ones((6, 32, 32, 3), np.float32)), 16)
-    total = time.perf_counter() - t
-depth, began, kernels = 0, 0.0, {}
-for ts, ev in rec.buffer:
-    if ev.is_start:
-        if depth == 0:
-            began, name = ts, ev.data["dispatcher"].py_func.__qualname__
-        depth += 1
-    else:
-        depth -= 1
-        if depth == 0:
-            kernels[name] = kernels.get(name, 0.0) + ts - began
-print(json.dumps({"total": total, "kernels": kernels}))
+from envbake.sphere import overlap, resample
+edges = resample.lattice_edges(4, "gl")
+one = np.zeros(1, np.int64)
+kernels = {}
+def first(name, call):
+    w, c = time.perf_counter(), time.process_time()
+    call()
+    kernels[name] = (time.perf_counter() - w, time.process_time() - c)
+first("_box_entries", lambda: overlap.box_weights(32, 16, -math.pi, one + 2, edges[one], edges[one + 1],
+                                                  edges[one], edges[one + 1]))
+weights = resample._latlong_weights(32, 16, -math.pi, 4, "gl", resample.BOX)
+first("apply_orbits", lambda: resample._apply(overlap.GATHER, weights, 4, 32, 16,
+                                              np.empty((96, 3), np.float32), np.ones((512, 3), np.float32),
+                                              np.zeros((1, 4))))
+first("_downsample_latlong_rows", lambda: resample.downsample_latlong(np.ones((8, 16, 3), np.float32)))
+print(json.dumps(kernels))
 '''
 
 LEVEL0 = r'''
@@ -238,9 +233,9 @@ def run(out, quick=False, huge_widths=(4096, 8192, 16384), baseline="main", hdri
     out("## Level 0 (benchmarks/level0.py)")
     out()
     c = compile_times()
-    out(f"Compile on an empty NUMBA_CACHE_DIR (fresh process; each kernel with the kernels it "
-        f"calls): " + ", ".join(f"`{k}` {v:.2f} s" for k, v in c["kernels"].items())
-        + f"; the three first to_cube calls {c['total']:.2f} s in all.")
+    out("Compile on an empty NUMBA_CACHE_DIR (fresh process, each kernel's first call on a tiny "
+        "input, with the kernels it calls; wall / CPU s): "
+        + ", ".join(f"`{k}` {w:.2f} / {cpu:.2f}" for k, (w, cpu) in c.items()) + ".")
     out()
     repeats = 1 if quick else 3
     out(f"to_cube of data_synthetic's sky onto a 256 cube (fresh process, median of {repeats}; "

@@ -198,3 +198,16 @@ def test_cube_to_latlong_by_overlaps_and_sub_samples():
         ll = to_latlong(Source("cube", faces), width)
         assert np.abs(ll - direction_coded(g.latlong_directions(width, width // 2))).max() < 0.01
         np.testing.assert_allclose(_energy_latlong(ll), _energy_cube(faces), rtol=2e-3)
+
+
+def test_level0_is_the_same_for_any_thread_count():
+    """The weights are applied on numba's threads, each texel by one of them: the same bits
+    with one thread or all."""
+    import numba
+    img = np.random.default_rng(5).uniform(0.1, 2.0, (64, 128, 3)).astype(np.float32)
+    runs = []
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        numba.set_num_threads(threads)
+        runs.append(to_cube(Source("latlong", img), 16))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.array_equal(*runs)

@@ -163,88 +163,62 @@ def _columns(pieces, phase, delta, offset):
 
 # --------------------------------------------------------------------------- weights
 
-@njit(**NJIT)
-def _curve(sigma, a, x):
-    """curve() for one x, in kernels."""
-    if sigma == 0.0 or a == 0.0:
-        return sigma
-    c = math.cos(x)
-    return sigma * c / math.sqrt(c * c + a * a)
+def _curves(rows, p0, p1):
+    """For each column piece [p0, p1] of a piece (rows: pieces), its hi (q = 0) and lo (q = 1)
+    curves in their own coordinate x = |phi - phi_n|: (K, 2, 8) rows (sigma, x0, x1, g(x0),
+    g(x1), F(x0), F(x1), a) with F = asin(k sin x), k = 1/sqrt(1 + a^2) (F = x when a = 0)."""
+    out = np.empty((len(p0), 2, 8))
+    for q in range(2):
+        sigma, a, phi_n = rows[:, 3 + 3 * q], rows[:, 4 + 3 * q], rows[:, 5 + 3 * q]
+        u, v = np.abs(p0 - phi_n), np.abs(p1 - phi_n)
+        x0, x1 = np.minimum(u, v), np.minimum(np.maximum(u, v), 0.5 * math.pi)
+        k = 1.0 / np.sqrt(1.0 + a * a)
+        out[:, q] = np.stack([sigma, x0, x1, curve(sigma, a, x0), curve(sigma, a, x1),
+                              np.where(a == 0, x0, np.arcsin(k * np.sin(x0))),
+                              np.where(a == 0, x1, np.arcsin(k * np.sin(x1))), a], 1)
+    return out
 
 
 @njit(**NJIT)
-def _prepare(state, q, sigma, a, x0, x1):
-    """Row q of `state`: a curve over [x0, x1] with its ends' values and antiderivatives
-    (sigma, x0, x1, g0, g1, F0, F1, a, k), F = asin(k sin x), k = 1/sqrt(1 + a^2)."""
-    k = 1.0 / math.sqrt(1.0 + a * a)
-    state[q, 0] = sigma
-    state[q, 1] = x0
-    state[q, 2] = x1
-    state[q, 3] = _curve(sigma, a, x0)
-    state[q, 4] = _curve(sigma, a, x1)
-    state[q, 5] = math.asin(k * math.sin(x0)) if a != 0.0 else x0
-    state[q, 6] = math.asin(k * math.sin(x1)) if a != 0.0 else x1
-    state[q, 7] = a
-    state[q, 8] = k
+def _box_entries(texels, columns, first, last, curves, height, texel, rows, cols, weight):
+    """box_weights' loop over column pieces and their rows first .. last: D(r) = J_hi(Y_r) -
+    J_lo(Y_r) at the row edges Y_r = cos(r pi / H), row r taking D(r) - D(r + 1), with
 
+        J(Y) = integral over [x0, x1] of min(sigma f_a(x), Y)
 
-@njit(**NJIT)
-def _min_integral(state, q, level):
-    """J(Y) = integral over [x0, x1] of min(sigma f_a(x), Y) for the curve of state[q]
-    (0 <= x0 <= x1 <= pi/2): f_a decreases there, so the curve crosses Y once at most, at
-    cos x = Y a / sqrt(1 - Y^2); the part above Y counts Y, the rest the curve's integral."""
-    sigma, x0, x1, g0, g1, f0, f1, a, k = (state[q, 0], state[q, 1], state[q, 2], state[q, 3],
-                                           state[q, 4], state[q, 5], state[q, 6], state[q, 7],
-                                           state[q, 8])
-    if level <= g0 and level <= g1:
-        return level * (x1 - x0)
-    if level >= g0 and level >= g1:
-        return sigma * (f1 - f0)
-    ratio = level / sigma
-    cross = math.acos(min(1.0, ratio * a / math.sqrt(1.0 - ratio * ratio)))
-    cross = x0 if cross < x0 else (x1 if cross > x1 else cross)
-    f = math.asin(k * math.sin(cross))
-    if sigma > 0.0:                            # decreasing: above Y before the crossing
-        return level * (cross - x0) + sigma * (f1 - f)
-    return sigma * (f - f0) + level * (x1 - cross)
-
-
-@njit(**NJIT)
-def _box_entries(pieces, width, height, phase, texel, rows, cols, weight):
-    """box_weights' loop over pieces, latlong columns and rows: D(r) = J_hi(Y_r) - J_lo(Y_r)
-    at the row edges Y_r = cos(r pi / H), row r taking D(r) - D(r + 1). Fills texel, rows,
-    cols, weight; returns the count (more than they hold: retry with larger ones)."""
-    delta = 2.0 * math.pi / width
-    state = np.empty((2, 9))
+    (curves: _curves). f_a decreases on [0, pi/2], so a curve crosses Y once at most, at
+    cos x = Y a / sqrt(1 - Y^2); the part above Y counts Y, the rest the curve's integral.
+    Fills texel, rows, cols, weight; returns the count (more than they hold: retry)."""
     end = 0
-    for p in range(pieces.shape[0]):
-        for c in range(int(math.floor((pieces[p, 1] - phase) / delta)),
-                       int(math.ceil((pieces[p, 2] - phase) / delta))):
-            p0 = max(pieces[p, 1], phase + c * delta)
-            p1 = min(pieces[p, 2], phase + (c + 1) * delta)
-            if p1 <= p0:
-                continue
-            for q in range(2):                 # the hi curve, then the lo curve
-                u = abs(p0 - pieces[p, 5 + 3 * q])
-                v = abs(p1 - pieces[p, 5 + 3 * q])
-                _prepare(state, q, pieces[p, 3 + 3 * q], pieces[p, 4 + 3 * q], min(u, v),
-                         min(max(u, v), 0.5 * math.pi))
-            top = max(state[0, 3], state[0, 4])
-            bottom = min(state[1, 3], state[1, 4])
-            r0 = min(int(math.acos(min(1.0, top)) * height / math.pi), height - 1)
-            r1 = min(int(math.acos(max(-1.0, bottom)) * height / math.pi), height - 1)
-            previous = 0.0
-            for r in range(r0, r1 + 2):
-                y = math.cos(r * math.pi / height)
-                d = _min_integral(state, 0, y) - _min_integral(state, 1, y)
-                if r > r0 and previous > d:
-                    if end < texel.shape[0]:
-                        texel[end] = int(pieces[p, 0])
-                        rows[end] = r - 1
-                        cols[end] = c % width
-                        weight[end] = previous - d
-                    end += 1
-                previous = d
+    for k in range(texels.shape[0]):
+        previous = 0.0
+        for r in range(first[k], last[k] + 2):
+            y = math.cos(r * math.pi / height)
+            d = 0.0
+            for q in range(2):
+                sigma, x0, x1, g0, g1, f0, f1, a = curves[k, q]
+                if y <= g0 and y <= g1:
+                    j = y * (x1 - x0)
+                elif y >= g0 and y >= g1:
+                    j = sigma * (f1 - f0)
+                else:
+                    ratio = y / sigma
+                    cross = math.acos(min(1.0, ratio * a / math.sqrt(1.0 - ratio * ratio)))
+                    cross = x0 if cross < x0 else (x1 if cross > x1 else cross)
+                    f = math.asin(math.sin(cross) / math.sqrt(1.0 + a * a))
+                    if sigma > 0.0:                # decreasing: above Y before the crossing
+                        j = y * (cross - x0) + sigma * (f1 - f)
+                    else:
+                        j = sigma * (f - f0) + y * (x1 - cross)
+                d += j if q == 0 else -j
+            if r > first[k] and previous > d:
+                if end < texel.shape[0]:
+                    texel[end] = texels[k]
+                    rows[end] = r - 1
+                    cols[end] = columns[k]
+                    weight[end] = previous - d
+                end += 1
+            previous = d
     return end
 
 
@@ -254,31 +228,57 @@ def box_weights(width, height, phase, faces, s0, s1, t0, t1):
     coordinates): (texel, row, column, solid angle), in texel order, a latlong texel listed
     once per piece of A it falls in."""
     pieces = texel_pieces(faces, s0, s1, t0, t1)
-    size = 8 * pieces.shape[0] + 1024
+    piece, c, p0, p1 = _columns(pieces, phase, 2.0 * math.pi / width, 0.0)
+    curves = _curves(pieces[piece], p0, p1)
+    top = np.maximum(curves[:, 0, 3], curves[:, 0, 4])
+    bottom = np.minimum(curves[:, 1, 3], curves[:, 1, 4])
+    first, last = (np.minimum((np.arccos(np.clip(y, -1.0, 1.0)) * (height / math.pi)).astype(np.int64),
+                              height - 1) for y in (top, bottom))
+    args = (pieces[piece, 0].astype(np.int64), c % width, first, last, curves, height)
+    size = int((last - first + 1).sum())
     while True:
         out = (np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.int64),
                np.empty(size))
-        count = _box_entries(pieces, width, height, phase, *out)
+        count = _box_entries(*args, *out)
         if count <= size:
-            return tuple(a[:count] for a in out)
+            return tuple(v[:count] for v in out)
         size = count
 
 
-def _tent_integral(ta, tb, centre, h, height, r):
-    """integral over theta in [ta, tb] of row r's tent times sin theta: the tent rises from
-    centre - h to centre and falls to centre + h; the first row is 1 up to the north pole and
-    the last down to the south pole."""
+class _Angles:
+    """Angles with their cosines and sines, so clipping one to another keeps its trig."""
+
+    def __init__(self, theta, cos=None, sin=None):
+        self.theta = theta
+        self.cos = np.cos(theta) if cos is None else cos
+        self.sin = np.sin(theta) if sin is None else sin
+
+    def pick(self, other, mine):
+        """Elementwise this angle where `mine`, else `other`."""
+        return _Angles(np.where(mine, self.theta, other.theta), np.where(mine, self.cos, other.cos),
+                       np.where(mine, self.sin, other.sin))
+
+    def lower(self, other):
+        return self.pick(other, self.theta <= other.theta)
+
+    def upper(self, other):
+        return self.pick(other, self.theta >= other.theta)
+
+
+def _tent_integral(ta, tb, before, centre, after, h, height, r):
+    """integral over theta in [ta, tb] of row r's tent times sin theta (_Angles): the tent
+    rises from `before` (the centre of row r - 1) to `centre` and falls to `after`; the first
+    row is 1 up to the north pole, the last down to the south pole. With
+    integral (theta - foot) sin theta = sin theta - (theta - foot) cos theta."""
     def ramp(a, b, foot, rising):
-        # integral over [a, b] of (theta - foot)/h sin (rising) or (1 - (theta - foot)/h) sin
-        a, b = np.minimum(a, b), b
-        lin = (np.sin(b) - (b - foot) * np.cos(b) - np.sin(a) + (a - foot) * np.cos(a)) / h
-        whole = np.cos(a) - np.cos(b)
-        return np.where(b > a, lin if rising else whole - lin, 0.0)
-    up = ramp(np.maximum(ta, centre - h), np.minimum(tb, centre), centre - h, True)
-    down = ramp(np.maximum(ta, centre), np.minimum(tb, centre + h), centre, False)
-    north = np.cos(np.minimum(ta, centre)) - np.cos(np.minimum(tb, centre))
-    south = np.cos(np.maximum(ta, centre)) - np.cos(np.maximum(tb, centre))
-    return (np.where(r == 0, north, up) + np.where(r == height - 1, south, down))
+        b = b.upper(a)
+        lin = (b.sin - (b.theta - foot) * b.cos - a.sin + (a.theta - foot) * a.cos) / h
+        return lin if rising else (a.cos - b.cos) - lin
+    up = ramp(ta.upper(before), tb.lower(centre), before.theta, True)
+    down = ramp(ta.upper(centre), tb.lower(after), centre.theta, False)
+    north = ta.lower(centre).cos - tb.lower(centre).cos
+    south = ta.upper(centre).cos - tb.upper(centre).cos
+    return np.where(r == 0, north, up) + np.where(r == height - 1, south, down)
 
 
 def bilinear_weights(width, height, phase, faces, s0, s1, t0, t1):
@@ -296,16 +296,21 @@ def bilinear_weights(width, height, phase, faces, s0, s1, t0, t1):
                np.minimum(np.abs(phi - rows[:, 5, None]), 0.5 * math.pi))
     lo = curve(rows[:, 6, None], rows[:, 7, None],
                np.minimum(np.abs(phi - rows[:, 8, None]), 0.5 * math.pi))
-    ta = np.arccos(np.clip(np.maximum(hi, lo), -1.0, 1.0))
-    tb = np.arccos(np.clip(lo, -1.0, 1.0))
+    top, bottom = np.clip(np.maximum(hi, lo), -1.0, 1.0), np.clip(lo, -1.0, 1.0)
+    ta = _Angles(np.arccos(top), top, np.sqrt(1.0 - top * top))
+    tb = _Angles(np.arccos(bottom), bottom, np.sqrt(1.0 - bottom * bottom))
     alpha = (phi - phase) / delta - 0.5 - c[:, None]
     # the rows whose tents reach [ta, tb] of any node
-    first = np.clip(np.floor(ta.min(1) / h - 0.5).astype(np.int64), 0, height - 1)
-    last = np.clip(np.ceil(tb.max(1) / h - 0.5).astype(np.int64), 0, height - 1)
+    first = np.clip(np.floor(ta.theta.min(1) / h - 0.5).astype(np.int64), 0, height - 1)
+    last = np.clip(np.ceil(tb.theta.max(1) / h - 0.5).astype(np.int64), 0, height - 1)
     span, local = ragged(last - first + 1)
     r = first[span] + local
-    centre = ((r + 0.5) * h)[:, None]
-    tents = _tent_integral(ta[span], tb[span], centre, h, height, r[:, None])
+    centres = _Angles((np.arange(-1, height + 1) + 0.5) * h)         # rows -1 .. H
+    row = [_Angles(*(v[r + k, None] for v in (centres.theta, centres.cos, centres.sin)))
+           for k in (0, 1, 2)]
+    tents = _tent_integral(_Angles(ta.theta[span], ta.cos[span], ta.sin[span]),
+                           _Angles(tb.theta[span], tb.cos[span], tb.sin[span]), *row, h, height,
+                           r[:, None])
     nodes = tents * (half[span, None] * GAUSS_W)
     left = (nodes * (1.0 - alpha[span])).sum(1)
     right = (nodes * alpha[span]).sum(1)

@@ -25,8 +25,10 @@ mip chain.
 import itertools
 import math
 from collections import namedtuple
+from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -372,10 +374,25 @@ def _latlong_weights(width, height, phase, n, lattice, mode):
 
 
 def _apply(mode, weights, n, width, height, cube, latlong, total, normalised=True):
+    """apply_orbits; a GATHER on numba's threads (as many as --threads allows), each on
+    representatives with about as many entries: their orbits are disjoint, so each texel is
+    still summed by one thread in one order, whatever the thread count."""
     reps, maps, indptr, rows, cols, normal, raw = weights
+    weight = normal if normalised else raw
     done = np.zeros(6 * n * n, np.bool_)
-    overlap.apply_orbits(mode, reps, maps, indptr, rows, cols, normal if normalised else raw, n,
-                         width, height, cube, latlong, total, done)
+    threads = numba.get_num_threads() if mode == overlap.GATHER else 1
+    cuts = np.searchsorted(indptr, np.linspace(0, indptr[-1], threads + 1)[1:-1])
+    bounds = list(zip([0, *cuts], [*cuts, len(reps)]))
+
+    def part(bound):
+        a, b = bound
+        overlap.apply_orbits(mode, reps[a:b], maps, indptr[a:b + 1], rows, cols, weight, n,
+                             width, height, cube, latlong, total, done)
+    if threads == 1:
+        part(bounds[0])
+    else:
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(part, bounds))
     if not done.all():
         raise AssertionError("the symmetries missed a texel")     # an internal invariant
 
