@@ -142,27 +142,63 @@ def level0_times(width, repeats):
 
 # --------------------------------------------------------------------------- accuracy
 
-def accuracy(hdris, out, size=256, texels=1500):
+MAIN_LEVEL0 = r'''
+import sys
+import numpy as np
+import envbake
+np.savez(sys.argv[1], *[envbake.prefilter(envbake.load_environment(p), size=256, levels=1)[0]
+                        for p in sys.argv[2:]])
+'''
+
+
+def baseline_level0(root, paths, tmp):
+    """Level 0 (256) of each input by the pipeline checked out at `root`."""
+    import numpy as np
+    target = os.path.join(tmp, "baseline_level0.npz")
+    subprocess.run([sys.executable, "-c", MAIN_LEVEL0, target, *paths], check=True, capture_output=True,
+                   cwd=tempfile.gettempdir(), env=dict(os.environ, PYTHONPATH=root,
+                                                       NUMBA_CACHE_DIR=os.path.join(root, ".numba-cache")))
+    data = np.load(target)
+    return [data[f"arr_{i}"] for i in range(len(paths))]
+
+
+def accuracy(hdris, out, tmp, root=None, baseline="main", size=256, texels=1500):
     import numpy as np
     import naive
     import envbake
     from envbake.sphere.resample import BILINEAR, BOX, Source, to_cube
     w = np.array([0.2126, 0.7152, 0.0722])
+    from envbake.io.images import write_image
     out("| HDRI | source | reading (rule) | ours vs naive, mean | worst smooth texel | "
-        "box vs bilinear reading, mean | p99 |")
-    out("|---|---|---|---:|---:|---:|---:|")
+        f"box vs bilinear reading, mean | p99 | ours vs {baseline}'s level 0, mean |")
+    out("|---|---|---|---:|---:|---:|---:|---:|")
     worst = {}
+    sources = {}
     for name, path in sorted(hdris.items()):
         env = envbake.load_environment(path)
+        big = os.path.join(tmp, f"{name}_1024.exr")
+        write_image(big, upsampled(env.pixels), "float")
+        sources[name] = (("512x256", path, env.pixels), ("1024x512", big, upsampled(env.pixels)))
+    old = {}
+    if root:
+        flat = [(name, label, p) for name, rows in sources.items() for label, p, _ in rows]
+        for (name, label, _), cube in zip(flat, baseline_level0(root, [p for *_, p in flat], tmp)):
+            old[name, label] = cube
+    for name, rows in sources.items():
         index = np.random.default_rng(7).choice(6 * size * size, texels, replace=False)
-        for label, img in (("512x256", env.pixels), ("1024x512", upsampled(env.pixels))):
+        for label, _, img in rows:
             refs = {how: naive.area_average(img.astype(np.float64), size, index, reading=how)
                     for how in (BOX, BILINEAR)}
             rule = naive.latlong_reading(img, size)
             ref, lo, hi = refs[rule]
             y = ref @ w
-            got = to_cube(Source("latlong", img), size).reshape(-1, 3)[index].astype(np.float64) @ w
+            cube = to_cube(Source("latlong", img), size)
+            got = cube.reshape(-1, 3)[index].astype(np.float64) @ w
             rel = np.abs(got - y) / np.maximum(y, 0.01 * y.mean())
+            changed = ""
+            if (name, label) in old:
+                a, b = cube.astype(np.float64) @ w, old[name, label].astype(np.float64) @ w
+                changed = f"{(np.abs(a - b) / np.maximum(b, 0.01 * b.mean())).mean() * 100:.2f}%"
             smooth = hi <= 1.1 * lo
             y_box, y_lin = refs[BOX][0] @ w, refs[BILINEAR][0] @ w
             apart = np.abs(y_box - y_lin) / np.maximum(y_lin, 0.01 * y_lin.mean())
@@ -170,7 +206,7 @@ def accuracy(hdris, out, size=256, texels=1500):
             worst[key] = max(worst.get(key, (0, 0)), (float(rel.mean()), float(rel[smooth].max())))
             out(f"| {name} | {label} | {rule} | {rel.mean() * 100:.3f}% | "
                 f"{rel[smooth].max() * 100:.2f}% | {apart.mean() * 100:.2f}% | "
-                f"{np.percentile(apart, 99) * 100:.1f}% |")
+                f"{np.percentile(apart, 99) * 100:.1f}% | {changed} |")
     return worst
 
 
@@ -191,11 +227,23 @@ def same_files(a, b):
         open(os.path.join(a, n), "rb").read() == open(os.path.join(b, n), "rb").read() for n in names)
 
 
-def huge(widths, baseline, tmp, out):
+BASELINE_BAKE = "import sys, envbake; envbake.bake([sys.argv[1]], sys.argv[2])"
+
+SH_FULL = r'''
+import json, sys
+import numpy as np
+import envbake
+from envbake.pipeline.inputs import load_environment
+from envbake.lighting.specular import largest_face
+full = envbake.sh(load_environment(sys.argv[1])).radiance
+worked = envbake.sh(load_environment(sys.argv[1], working_size=largest_face())).radiance
+print(json.dumps(float(np.abs(worked - full).max() / np.abs(full).max())))
+'''
+
+
+def huge(widths, root, baseline, tmp, out):
     import run
     exe = run.envbake_exe()
-    root = run.pipeline_at(baseline, os.path.join(tmp, "baseline")) if baseline else None
-    base_cmd = [sys.executable, "-m", "envbake.cli.main"]
     out(f"| input | ours: wall s | peak RSS MiB | {baseline}: wall s | peak RSS MiB | "
         "strips = whole image |")
     out("|---|---:|---:|---:|---:|---|")
@@ -208,7 +256,8 @@ def huge(widths, baseline, tmp, out):
             if root:
                 env = dict(os.environ, PYTHONPATH=root, NUMBA_CACHE_DIR=os.path.join(root, ".numba-cache"))
                 try:
-                    w2, _, r2 = run.run_process(base_cmd + ["bake", path, "-o", os.path.join(tmp, "old")], env)
+                    w2, _, r2 = run.run_process([sys.executable, "-c", BASELINE_BAKE, path,
+                                                 os.path.join(tmp, "old")], env)
                     old = (f"{w2:.1f}", f"{r2:.0f}")
                 except RuntimeError as exc:
                     old = ("failed", str(exc).strip().splitlines()[-1][:60])
@@ -220,16 +269,25 @@ def huge(widths, baseline, tmp, out):
                 same = "yes" if same_files(ours, whole) else "**NO**"
             label = f"{width}x{width // 2}" + (" with negative texels" if negatives else "")
             out(f"| {label} | {wall:.1f} | {rss:.0f} | {old[0]} | {old[1]} | {same} |")
-    if root:
-        subprocess.run(["git", "-C", REPO, "worktree", "remove", "--force", root], capture_output=True)
+    path = huge_input(8192)
+    r = subprocess.run([sys.executable, "-c", SH_FULL, path], capture_output=True, text=True,
+                       cwd=tempfile.gettempdir(), check=True)
+    out()
+    out(f"SH of {os.path.basename(path)} from the 4096-wide working image against the full "
+        f"image's: largest coefficient difference {json.loads(r.stdout.splitlines()[-1]):.2e} of "
+        "the largest coefficient.")
 
 
 # --------------------------------------------------------------------------- report
 
-def run(out, quick=False, huge_widths=(4096, 8192, 16384), baseline="main", hdris=None):
-    """Every section above, printed through `out` (run.py's report)."""
+def run(out, quick=False, huge_widths=(4096, 8192, 16384), baseline="main", hdris=None,
+        prefilter_baseline=None):
+    """Every section above, printed through `out` (run.py's report); prefilter_baseline: a
+    commit whose prefilter to time beside ours per level on the HDRIs (run.regression)."""
     import shutil
+    import run as bench
     tmp = tempfile.mkdtemp(prefix="envbake-level0-")
+    root = bench.pipeline_at(baseline, os.path.join(tmp, "baseline")) if baseline else None
     out("## Level 0 (benchmarks/level0.py)")
     out()
     c = compile_times()
@@ -247,14 +305,14 @@ def run(out, quick=False, huge_widths=(4096, 8192, 16384), baseline="main", hdri
         (fw, fc), (nw, nc) = level0_times(width, repeats)
         out(f"| {width}x{width // 2} | {fw:.3f} | {fc:.3f} | {nw:.3f} | {nc:.3f} |")
     if not quick:
-        import run as bench
         hdris = hdris or bench.real_hdris()
         out()
         out(f"Level 0 (256) of the {len(hdris)} photographed HDRIs against tests/naive.py's area "
             "average (1500 texels; naive: 64 x 64 nearest sub-samples a texel for boxes, 8 x 8 "
-            "bilinear ones for the interpolant), and how far the two readings are apart:")
+            "bilinear ones for the interpolant), how far the two readings are apart, and how far "
+            f"level 0 moved from {baseline}'s (every texel):")
         out()
-        worst = accuracy(hdris, out)
+        worst = accuracy(hdris, out, tmp, root, baseline)
         out()
         out("Worst over the HDRIs (mean, smooth texel): " + "; ".join(
             f"{label} read as {rule}: {m * 100:.3f}%, {s * 100:.2f}%" for (label, rule), (m, s) in
@@ -264,7 +322,18 @@ def run(out, quick=False, huge_widths=(4096, 8192, 16384), baseline="main", hdri
         f"whole process, beside {baseline} in the same run; strips = whole image: the outputs "
         "of the strip reader byte-identical to reading the image whole:")
     out()
-    huge(huge_widths, baseline, tmp, out)
+    huge(huge_widths, root, baseline, tmp, out)
+    if root:
+        subprocess.run(["git", "-C", REPO, "worktree", "remove", "--force", root], capture_output=True)
+    if prefilter_baseline and not quick:
+        out()
+        out(f"### prefilter per level beside {prefilter_baseline} (run.regression; **▲**: 20% "
+            "slower or less accurate)")
+        out()
+        totals, _, marked, _ = bench.regression(hdris, prefilter_baseline, tmp, out)
+        out()
+        out(f"Summed over the HDRIs: {totals[0]:.2f} s, baseline {totals[1]:.2f} s. Marked: "
+            + ("; ".join(marked) if marked else "none") + ".")
     shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -272,7 +341,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one run, no HDRI accuracy, up to 8192")
     ap.add_argument("--huge", action="store_true", help="also 32768x16384 (6 GiB of float input)")
-    ap.add_argument("--baseline", default="main", help="commit the huge bakes compare with")
+    ap.add_argument("--baseline", default="main", help="commit level 0 and the huge bakes compare with")
+    ap.add_argument("--prefilter-baseline", default=None,
+                    help="also time the prefilter per level beside this commit (run.py's BASELINE: 845c43f)")
     ap.add_argument("--output", default=os.path.join(HERE, "level0_results.md"))
     args = ap.parse_args()
     widths = (4096, 8192) if args.quick else (4096, 8192, 16384) + ((32768,) if args.huge else ())
@@ -281,7 +352,7 @@ def main():
     def out(s=""):
         print(s, flush=True)
         lines.append(s)
-    run(out, args.quick, widths, args.baseline)
+    run(out, args.quick, widths, args.baseline, prefilter_baseline=args.prefilter_baseline)
     with open(args.output, "w") as f:
         f.write("\n".join(lines) + "\n")
 

@@ -602,6 +602,8 @@ def main():
     shutil.rmtree(tmp, ignore_errors=True)
     with open(args.output, "w") as f:
         f.write("\n".join(lines) + "\n")
+    if not args.quick:      # level 0 and huge inputs: benchmarks/level0_results.md
+        subprocess.run([sys.executable, os.path.join(HERE, "level0.py")], check=True)
 
 
 def smoke(exe, output):
