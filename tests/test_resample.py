@@ -211,3 +211,14 @@ def test_level0_is_the_same_for_any_thread_count():
         runs.append(to_cube(Source("latlong", img), 16))
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert np.array_equal(*runs)
+
+
+def test_a_coarse_cube_is_read_bilinearly_across_its_edges():
+    """A cube with fewer texels than the output is read as its bilinear interpolant, across
+    face edges (padded faces): a direction-coded 16 cube on a 32 cube reads its directions,
+    no seam; a constant stays constant."""
+    faces = direction_coded(g.cube_directions(16))
+    up = to_cube(Source("cube", faces), 32)
+    assert np.abs(up - direction_coded(g.cube_directions(32))).max() < 0.01
+    np.testing.assert_allclose(to_cube(Source("cube", np.full((6, 8, 8, 3), 1.5, np.float32)), 32),
+                               1.5, rtol=1e-6)
