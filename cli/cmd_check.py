@@ -24,7 +24,7 @@ def command(bake, source, kind, samples, tolerance, detect, as_json, environment
     """Check BAKE (a bake folder, or one DDS/KTX2/EXR cube map, six '{face}' files with a
     '{level}' too, an SH JSON or a LUT image) against the definitions evaluated by brute
     force on the source. Exit 0 when every level's mean error is within --tolerance (level 0,
-    the source resampled, within 0.5%), 1 when not; a failing file's conventions are detected
+    the source resampled, within 0.25%), 1 when not; a failing file's conventions are detected
     and named as envbake options.
 
     \b
