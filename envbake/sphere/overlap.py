@@ -32,10 +32,11 @@ exact in y (between row centres the interpolant is linear in theta, and
 integral (theta - c) sin theta dtheta = sin theta - (theta - c) cos theta), 3-point
 Gauss-Legendre in phi between column centres, where the integrand is smooth.
 
-The texels' pieces and the bilinear weights are vectorised numpy, the box overlaps one small
-kernel (_box_entries); the weights depend only on the
-geometry, are computed once for one texel of each orbit of the symmetries the latlong and the
-cube share (symmetries.py) and applied by a small kernel to every texel.
+The weights depend only on the geometry: they are computed for one texel of each orbit of the
+symmetries the latlong and the cube share (orbits: up to 16) and applied to every texel by one
+small kernel (apply_orbits). The texels' pieces and the bilinear weights are vectorised
+numpy; the box overlaps are one small kernel (_box_entries): both kernels compile in about a
+second.
 """
 import math
 from functools import lru_cache
