@@ -109,35 +109,57 @@ import numpy as np
 sys.path.insert(0, sys.argv[1])
 from generate import sky_sun_latlong
 from envbake.sphere.resample import Source, to_cube
-to_cube(Source("latlong", np.ones((64, 128, 3), np.float32)), 16)      # kernels loaded
-to_cube(Source("latlong", np.ones((16, 32, 3), np.float32)), 16)
+# the level-0 call as each pipeline makes it (before this one: 4 x 4 bilinear sub-samples)
+kw = {"min_samples": 4} if "min_samples" in to_cube.__code__.co_varnames else {}
+to_cube(Source("latlong", np.ones((64, 128, 3), np.float32)), 16, **kw)      # kernels loaded
+to_cube(Source("latlong", np.ones((16, 32, 3), np.float32)), 16, **kw)
 img = sky_sun_latlong(int(sys.argv[2]))
 out = []
 for _ in range(2):
     w, c = time.perf_counter(), time.process_time()
-    to_cube(Source("latlong", img), 256)
+    to_cube(Source("latlong", img), 256, **kw)
     out.append((time.perf_counter() - w, time.process_time() - c))
 print(json.dumps(out))
 '''
 
 
-def compile_times():
+BASELINE_COMPILE = r'''
+import json, time
+import numpy as np
+from envbake.sphere.resample import Source, to_cube
+kw = {"min_samples": 4} if "min_samples" in to_cube.__code__.co_varnames else {}
+w, c = time.perf_counter(), time.process_time()
+to_cube(Source("latlong", np.ones((64, 128, 3), np.float32)), 16, **kw)
+print(json.dumps({"to_cube": (time.perf_counter() - w, time.process_time() - c)}))
+'''
+
+
+def compile_times(root=None):
+    """{kernel: (wall, CPU s)} of the first calls on an empty numba cache; with root, of the
+    checkout there (its whole first to_cube call)."""
     cache = tempfile.mkdtemp(prefix="envbake-numba-empty-")
-    r = subprocess.run([sys.executable, "-c", COMPILE], capture_output=True, text=True,
-                       env=dict(os.environ, NUMBA_CACHE_DIR=cache), cwd=tempfile.gettempdir(),
-                       check=True)
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    if root:
+        env["PYTHONPATH"] = root
+    r = subprocess.run([sys.executable, "-c", BASELINE_COMPILE if root else COMPILE],
+                       capture_output=True, text=True, env=env, cwd=tempfile.gettempdir(), check=True)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-def level0_times(width, repeats):
-    """(first call, next call) wall and CPU seconds, medians over `repeats` fresh processes."""
-    runs = []
+def level0_times(width, repeats, root=None):
+    """(first call, next call) wall and CPU seconds, medians over `repeats` fresh processes,
+    of the installed pipeline and, interleaved with it, of the checkout at `root`."""
+    runs = {None: [], root: []}
     for _ in range(repeats):
-        r = subprocess.run([sys.executable, "-c", LEVEL0, os.path.join(REPO, "data_synthetic"),
-                            str(width)], capture_output=True, text=True,
-                           cwd=tempfile.gettempdir(), check=True)
-        runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
-    return [[statistics.median(run[k][m] for run in runs) for m in range(2)] for k in range(2)]
+        for where in ([None, root] if root else [None]):
+            env = dict(os.environ) if where is None else dict(
+                os.environ, PYTHONPATH=where, NUMBA_CACHE_DIR=os.path.join(where, ".numba-cache"))
+            r = subprocess.run([sys.executable, "-c", LEVEL0, os.path.join(REPO, "data_synthetic"),
+                                str(width)], capture_output=True, text=True, env=env,
+                               cwd=tempfile.gettempdir(), check=True)
+            runs[where].append(json.loads(r.stdout.strip().splitlines()[-1]))
+    return {where: [[statistics.median(run[k][m] for run in got) for m in range(2)] for k in range(2)]
+            for where, got in runs.items() if got}
 
 
 # --------------------------------------------------------------------------- accuracy
@@ -294,16 +316,22 @@ def run(out, quick=False, huge_widths=(4096, 8192, 16384), baseline="main", hdri
     out("Compile on an empty NUMBA_CACHE_DIR (fresh process, each kernel's first call on a tiny "
         "input, with the kernels it calls; wall / CPU s): "
         + ", ".join(f"`{k}` {w:.2f} / {cpu:.2f}" for k, (w, cpu) in c.items()) + ".")
+    if root:
+        (w, cpu), = compile_times(root).values()
+        out(f"{baseline}'s first to_cube call on an empty cache (its _resample and samplers): "
+            f"{w:.2f} / {cpu:.2f} s.")
     out()
-    repeats = 1 if quick else 3
-    out(f"to_cube of data_synthetic's sky onto a 256 cube (fresh process, median of {repeats}; "
-        "first call: weights built and applied; next: applied):")
+    repeats = 1 if quick else 5
+    out(f"to_cube of data_synthetic's sky onto a 256 cube, level 0 of the default prefilter "
+        f"(fresh process, median of {repeats}, interleaved with {baseline}'s; first call: "
+        "weights built and applied; next: applied):")
     out()
-    out("| source | first call wall s | CPU s | next call wall s | CPU s |")
-    out("|---|---:|---:|---:|---:|")
+    out("| source | pipeline | first call wall s | CPU s | next call wall s | CPU s |")
+    out("|---|---|---:|---:|---:|---:|")
     for width in (1024, 512):
-        (fw, fc), (nw, nc) = level0_times(width, repeats)
-        out(f"| {width}x{width // 2} | {fw:.3f} | {fc:.3f} | {nw:.3f} | {nc:.3f} |")
+        for where, ((fw, fc), (nw, nc)) in level0_times(width, repeats, root).items():
+            out(f"| {width}x{width // 2} | {'ours' if where is None else baseline} | {fw:.3f} | "
+                f"{fc:.3f} | {nw:.3f} | {nc:.3f} |")
     if not quick:
         hdris = hdris or bench.real_hdris()
         out()
