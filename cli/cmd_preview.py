@@ -62,12 +62,13 @@ def command(source, output, exposure, width, area_light, lobe, specular_method, 
             tables, shown = read_ltc_tables(_ltc_of(source)), source
         image = area_preview_image(tables, width or 768, exposure, shown)
     else:
+        from envbake.lighting.specular import largest_face
         from envbake.render.preview import bake_in_memory, load_bake, preview_image
         env = None
         if os.path.isdir(source) or source.lower().endswith(".json"):
             data = load_bake(source)
         else:
-            env = load(source, environment)
+            env = load(source, environment, working_size=largest_face())
             data = bake_in_memory(env, lobe)
         if compare_methods:
             from envbake.render.methods_preview import compare_methods_image
@@ -76,7 +77,7 @@ def command(source, output, exposure, width, area_light, lobe, specular_method, 
                     raise UsageError(f"--compare-methods needs the bake's source for the brute "
                                      f"force, and {data.source} is not there; give the "
                                      "environment map instead")
-                env = load(data.source, environment)
+                env = load(data.source, environment, working_size=largest_face())
             image = compare_methods_image(env, data, width or 1024, taps=int(taps),
                                           exposure=exposure)
         else:

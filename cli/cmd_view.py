@@ -31,7 +31,9 @@ def command(source, output, size, ltc, open_, environment):
     name = os.path.dirname(source) if source.lower().endswith(".json") else source
     target = output_path(output, [source], fixed=f"{input_stem(name)}_view.html")
     is_bake = os.path.isdir(source) or source.lower().endswith(".json")
-    envbake.view(source if is_bake else load(source, environment), target, size=size, ltc=ltc)
+    from envbake.lighting.specular import largest_face
+    envbake.view(source if is_bake else load(source, environment, working_size=largest_face()),
+                 target, size=size, ltc=ltc)
     say_written(output, target)
     if open_:
         import pathlib
