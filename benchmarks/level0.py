@@ -57,7 +57,7 @@ def huge_input(width, negatives=False, rows=256):
         d = np.stack(np.broadcast_arrays(st * np.sin(phi), np.cos(theta), -st * np.cos(phi)), -1)
         strip = sky_with_sun(d, mean)
         if negatives:
-            strip[(np.arange(len(v))[:, None] + y0) % 97 == 0] *= -0.01
+            strip[(np.arange(len(v)) + y0) % 97 == 0] *= -0.01
         out.write_scanlines(y0, y0 + len(v), 0, np.ascontiguousarray(strip, np.float32))
     out.close()
     os.replace(path + ".tmp.exr", path)
