@@ -97,6 +97,9 @@ def test_a_bake_from_strips_is_byte_identical(small_working_width, sky, tmp_path
         monkeypatch.setattr(inputs, "STRIP_ROWS", rows)
         envbake.bake([str(sky)], str(tmp_path / name), **BAKE)
     assert _files(tmp_path / "strips") == _files(tmp_path / "whole")
+    import json
+    record = json.loads(_files(tmp_path / "strips")["manifest.json"])["sources"][0]
+    assert record["size"] == [2048, 1024] and record["read_as"]["size"] == [1024, 512]
 
 
 def test_halving_as_read_changes_no_cube(small_working_width, sky):

@@ -38,11 +38,15 @@ def file_sha256(path):
 def _source_record(path, env):
     paths = ([path.replace("{face}", s) for s in ("px", "nx", "py", "ny", "pz", "nz")]
              if "{face}" in path else [path])
-    return {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
-            [file_sha256(p) for p in paths],
-            "layout": env.layout, "kind": env.kind,
-            "size": [env.pixels.shape[1], env.pixels.shape[0]] if env.kind == "latlong"
-            else [env.pixels.shape[1]] * 2}
+    record = {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
+              [file_sha256(p) for p in paths],
+              "layout": env.layout, "kind": env.kind,
+              "size": [env.pixels.shape[1] << env.halvings, env.pixels.shape[0] << env.halvings]
+              if env.kind == "latlong" else [env.pixels.shape[1]] * 2}
+    if env.halvings:
+        record["read_as"] = {"size": [env.pixels.shape[1], env.pixels.shape[0]],
+                             "by": "exact 2x2 means, as it was read (docs/inputs.md)"}
+    return record
 
 
 def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples=None,

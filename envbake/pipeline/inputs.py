@@ -215,12 +215,13 @@ def load_environment(path, sanitize=False, input_space=None, working_space=None,
     if not (halvings and strip_rows):
         kind, pixels, layout, lattice = read_raw(path)
         pixels = _in_space(sanitize_pixels(pixels, path, sanitize), input_space, working_space)
-        if kind == "latlong":
-            pixels = _halved(pixels, working_halvings(pixels.shape[1], pixels.shape[0], working_size))
+        halvings = (working_halvings(pixels.shape[1], pixels.shape[0], working_size)
+                    if kind == "latlong" else 0)
+        pixels = _halved(pixels, halvings)
     return Environment(kind=kind, pixels=np.ascontiguousarray(pixels, np.float32),
                        source=path, layout=layout,
                        colour_space=colour.canonical_name(working_space), lattice=lattice,
-                       frame=frame)
+                       frame=frame, halvings=halvings)
 
 
 def read_cube_levels(path, cube=0):

@@ -19,7 +19,8 @@ class Environment:
     `frame` (3 x 3, orthogonal) maps a direction of the file to the world: the environment's
     radiance towards world direction w is the file's towards frame^T w. Kernels apply it at
     every lookup and to every texel they integrate, so no frame costs a resampling.
-    `layout` says how the source file stored the map."""
+    `layout` says how the source file stored the map; `halvings`, how many times a latlong
+    larger than its outputs need was halved by exact 2 x 2 means as it was read."""
     kind: str
     pixels: np.ndarray
     source: str = "<memory>"
@@ -27,6 +28,7 @@ class Environment:
     colour_space: str = "sRGB"
     lattice: str = "gl"
     frame: np.ndarray = field(default_factory=lambda: IDENTITY.copy())
+    halvings: int = 0
 
     @property
     def plain(self):
