@@ -225,7 +225,8 @@ def accuracy(hdris, out, tmp, root=None, baseline="main", size=256, texels=1500)
             y_box, y_lin = refs[BOX][0] @ w, refs[BILINEAR][0] @ w
             apart = np.abs(y_box - y_lin) / np.maximum(y_lin, 0.01 * y_lin.mean())
             key = (label, rule)
-            worst[key] = max(worst.get(key, (0, 0)), (float(rel.mean()), float(rel[smooth].max())))
+            mean, smooth_max = worst.get(key, (0.0, 0.0))
+            worst[key] = (max(mean, float(rel.mean())), max(smooth_max, float(rel[smooth].max())))
             out(f"| {name} | {label} | {rule} | {rel.mean() * 100:.3f}% | "
                 f"{rel[smooth].max() * 100:.2f}% | {apart.mean() * 100:.2f}% | "
                 f"{np.percentile(apart, 99) * 100:.1f}% | {changed} |")
