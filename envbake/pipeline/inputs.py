@@ -204,15 +204,15 @@ def load_environment(path, sanitize=False, input_space=None, working_space=None,
     frame = frame_matrix(rotate, up, mirror)
     strip_rows = STRIP_ROWS if strip_rows is None else strip_rows
     path = os.fspath(path)
-    with strips.open_rows(path) if working_size is not None and "{face}" not in path \
-            and extension(path) not in ENGINE_CUBES and extension(path) not in GPU_CONTAINERS \
-            else contextlib.nullcontext() as rows:
+    image = (working_size is not None and strip_rows and "{face}" not in path
+             and extension(path) not in ENGINE_CUBES and extension(path) not in GPU_CONTAINERS)
+    with strips.open_rows(path) if image else contextlib.nullcontext() as rows:
         halvings = _strip_source(rows, working_size)
-        if halvings and strip_rows:
+        if halvings:
             kind, layout, lattice = "latlong", "latlong", "gl"
             pixels = _read_latlong_in_strips(rows, halvings, sanitize, input_space, working_space,
                                              strip_rows)
-    if not (halvings and strip_rows):
+    if not halvings:
         kind, pixels, layout, lattice = read_raw(path)
         pixels = _in_space(sanitize_pixels(pixels, path, sanitize), input_space, working_space)
         halvings = (working_halvings(pixels.shape[1], pixels.shape[0], working_size)
