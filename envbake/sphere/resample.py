@@ -36,7 +36,7 @@ from ..config import NJIT, NJIT_PARALLEL
 from . import overlap
 from .geometry import (EXR_BASIS, FACE_BASIS, direction_to_face, direction_to_latlong,
                        directions_to_latlong, directions_to_texel, face_direction,
-                       face_rect_solid_angle, latlong_solid_angles, texel_cells)
+                       face_rect_solid_angle, texel_cells)
 
 
 # --------------------------------------------------------------------------- samplers
