@@ -249,7 +249,10 @@ def same_files(a, b):
         open(os.path.join(a, n), "rb").read() == open(os.path.join(b, n), "rb").read() for n in names)
 
 
-BASELINE_BAKE = "import sys, envbake; envbake.bake([sys.argv[1]], sys.argv[2])"
+# `python -c` puts the working directory first on sys.path, where a checkout's envbake/ would
+# shadow the baseline's
+BASELINE_BAKE = ("import sys; sys.path = [p for p in sys.path if p not in ('', '.')]; "
+                 "import envbake; envbake.bake([sys.argv[1]], sys.argv[2])")
 
 SH_FULL = r'''
 import json, sys
