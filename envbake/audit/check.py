@@ -7,8 +7,9 @@ values are fractions of F0 in [0, 1], reports the absolute error instead.
 
 References, all in the world frame of the source with the frame options given, none of them
 made with the baker's split, points, trees or samples (reference.py):
-- specular level 0: the source area-resampled onto the file's lattice (8 x 8 sub-samples a
-  texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
+- specular level 0: the source's area average over each texel of the file's lattice (boxes
+  where the source has at least as many texels, else its bilinear interpolant; 24 x 24
+  sub-samples a texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
 - irradiance: E/pi by direct clamped-cosine sums over the source's texels (reference.py);
 - SH: the projection of the source; both rows compared through the irradiance they evaluate
   to at 6 x 16 x 16 directions, `radiance` as (A_l/pi) L_lm and `irradiance` as stored against
@@ -31,6 +32,7 @@ from ..lighting.colour import luminance_weights
 from ..lighting.harmonics import cosine_lobe, band_of, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
 from ..lighting.roughness import level_roughness
+from ..lighting.specular import largest_face
 from ..sphere.geometry import cube_directions, latlong_directions, texel_directions
 from ..sphere.resample import Source, downsample_latlong, to_cube
 from . import detection, reference
@@ -52,9 +54,10 @@ ENGINE_SH_SIZE = 32
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 # Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
-# but the area average. envbake's is within ~0.1% of check's; point-splatted hot texels (a
-# grid of 1, 2 or 3 columns of points a texel) measured 0.95% on the forest HDRI.
-LEVEL0_TOLERANCE = 0.5           # percent, at most --tolerance
+# but the area average. envbake's is within 0.02% of check's on the forest HDRI; point-
+# splatted hot texels (a grid of 1, 2 or 3 columns of points a texel) measured 0.38%, a
+# cube input blurred by (1, 6, 1)/8 about 15%.
+LEVEL0_TOLERANCE = 0.25          # percent, at most --tolerance
 # A glTF light's faces are 8-bit RGBD PNGs: Babylon.js's hold 8 bits of L^(1/4.84), which alone
 # puts level 0 at 0.41-0.76% mean on the 18 photographed HDRIs (docs/engines-gltf.md)
 LEVEL0_TOLERANCE_RGBD8 = 1.0     # percent, at most --tolerance
@@ -324,10 +327,15 @@ class Reference:
         self._level0 = {}
 
     def level0_cube(self, n, lattice):
-        """Specular level 0 of face n on `lattice` (6, n, n, 3)."""
+        """Specular level 0 of face n on `lattice` (6, n, n, 3), whole (for detection.py)."""
         if (n, lattice) not in self._level0:
-            self._level0[n, lattice] = reference.level0(self.env, n, lattice)
+            self._level0[n, lattice] = to_cube(self.env, n, lattice)
         return self._level0[n, lattice]
+
+    def level0(self, n, lattice, index):
+        """Specular level 0 of face n on `lattice` at flat texel indices `index` (K, 3), by
+        the sub-sampled definition (reference.level0)."""
+        return reference.level0(self.env, n, lattice, index)
 
     def specular(self, dirs, alpha, exponent=0):
         return reference.specular(self._texels, dirs, alpha, exponent)
@@ -361,8 +369,8 @@ def specular_figures(f, levels, lattice, ref, samples):
                                  f"{len(f.roughness)} roughness values")
             r = (f.roughness[level] if f.roughness is not None
                  else level_roughness("envbake", level, len(levels)))
-            expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64)
-                        if level == 0 else ref.specular(dirs, r * r))
+            expected = (ref.level0(n, lattice, index) if level == 0
+                        else ref.specular(dirs, r * r))
             label = f"{r:.3g}"
             kind = "specular"
         rows.append(LevelFigure(f.name, kind, level, n, label,
@@ -509,9 +517,10 @@ def _panorama_conventions(f, level0, ref, samples):
 
 # --------------------------------------------------------------------------- the check
 
-def _load_in_frame(source, frame, load_options):
-    """The source, turned into a target bake's engine frame (None: envbake's own)."""
-    env = load_environment(source, **load_options)
+def _load_in_frame(source, frame, working_size, load_options):
+    """The source, turned into a target bake's engine frame (None: envbake's own), read for
+    cube faces up to working_size (load_environment)."""
+    env = load_environment(source, working_size=working_size, **load_options)
     if frame is not None:
         env.frame = frame @ env.frame
     return env
@@ -531,6 +540,9 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
     files = bake_files(bake, source, kind)
     result = CheckResult(os.fspath(bake), source, float(tolerance), int(samples))
     ref = None
+    cubes = {id(f): read_cube_file(f) for f in files
+             if f.kind in ("specular", "irradiance") and f.form not in PANORAMAS}
+    working_size = max([largest_face()] + [levels[0].shape[1] for levels, _ in cubes.values()])
     for f in files:
         if f.kind == "lut":
             table = read_lut(f.path)
@@ -538,13 +550,13 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
             rows = lut_figures(f, table, single)
             conventions = lambda: detection.lut_conventions(f.name, table, single)
         else:
-            ref = ref or Reference(_load_in_frame(source, f.frame, load_options))
+            ref = ref or Reference(_load_in_frame(source, f.frame, working_size, load_options))
             if f.form in PANORAMAS:
                 rows, conventions = panorama_figures(f, ref, samples)
             elif f.kind == "sh":
                 rows, conventions = sh_figures(f, ref)
             else:
-                levels, lattice = read_cube_file(f)
+                levels, lattice = cubes[id(f)]
                 figures = specular_figures if f.kind == "specular" else irradiance_figures
                 rows = figures(f, levels, lattice, ref, samples)
                 conventions = lambda: detection.cube_conventions(f, levels, lattice, ref, samples)

@@ -20,7 +20,7 @@ from ..io.atomic import write_bytes
 from ..lighting import colour
 from ..sphere import frames
 from ..lighting.specular import (DEFAULT_SAMPLES, chain_description, default_levels,
-                                 default_source_size)
+                                 default_source_size, largest_face)
 from .conventions import CONVENTIONS
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, ltc_tables, prefilter, sh
@@ -38,13 +38,17 @@ def file_sha256(path):
 def _source_record(path, env):
     paths = ([path.replace("{face}", s) for s in ("px", "nx", "py", "ny", "pz", "nz")]
              if "{face}" in path else [path])
-    return {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
-            [file_sha256(p) for p in paths],
-            "layout": env.layout, "kind": env.kind,
-            "transfer": "sRGB decoded to linear (IEC 61966-2-1)" if env.transfer == "srgb"
-            else "linear (as stored)",
-            "size": [env.pixels.shape[1], env.pixels.shape[0]] if env.kind == "latlong"
-            else [env.pixels.shape[1]] * 2}
+    record = {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
+              [file_sha256(p) for p in paths],
+              "layout": env.layout, "kind": env.kind,
+              "transfer": "sRGB decoded to linear (IEC 61966-2-1)" if env.transfer == "srgb"
+              else "linear (as stored)",
+              "size": [env.pixels.shape[1] << env.halvings, env.pixels.shape[0] << env.halvings]
+              if env.kind == "latlong" else [env.pixels.shape[1]] * 2}
+    if env.halvings:
+        record["read_as"] = {"size": [env.pixels.shape[1], env.pixels.shape[0]],
+                             "by": "exact 2x2 means, as it was read (docs/inputs.md)"}
+    return record
 
 
 def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples=None,
@@ -105,7 +109,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         path = os.fspath(path)
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
                                working_space=output_space, rotate=rotate, up=up, mirror=mirror,
-                               input_transfer=input_transfer)
+                               input_transfer=input_transfer,
+                               working_size=largest_face(size, source_size))
         sources.append(_source_record(path, env))
         source_sizes.append(source_size or default_source_size(env, size))
         c = sh(env, bands=bands, window=window, strength=strength)
@@ -232,7 +237,8 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
         refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
                            working_space=output_space, rotate=rotate, up=up, mirror=mirror,
-                           input_transfer=input_transfer)
+                           input_transfer=input_transfer,
+                           working_size=largest_face(size, source_size))
     frame = np.asarray(target.frame, float)
     env.frame = frame @ env.frame
     source = _source_record(path, env)

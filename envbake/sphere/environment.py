@@ -20,7 +20,9 @@ class Environment:
     radiance towards world direction w is the file's towards frame^T w. Kernels apply it at
     every lookup and to every texel they integrate, so no frame costs a resampling.
     `layout` says how the source file stored the map; `transfer` how its values were
-    decoded to linear: 'linear' (as stored) or 'srgb' (an LDR file's sRGB undone)."""
+    decoded to linear: 'linear' (as stored) or 'srgb' (an LDR file's sRGB undone); `halvings`,
+    how many times a latlong larger than its outputs need was halved by exact 2 x 2 means as
+    it was read."""
     kind: str
     pixels: np.ndarray
     source: str = "<memory>"
@@ -29,6 +31,7 @@ class Environment:
     lattice: str = "gl"
     frame: np.ndarray = field(default_factory=lambda: IDENTITY.copy())
     transfer: str = "linear"
+    halvings: int = 0
 
     @property
     def plain(self):
