@@ -102,6 +102,14 @@ def polygon_of(kind, shape, sides=64):
     return centre + scale * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
 
 
+def per_band(cases, count):
+    """The first `count` cases (roughness first) of each roughness band, in order."""
+    out = []
+    for _, lo, hi in BANDS:
+        out += [c for c in cases if lo <= c[0] < hi][:count]
+    return out
+
+
 def band_means(rows):
     """rows [(roughness, error)] -> {band: (mean error, cases)}."""
     out = {}

@@ -88,7 +88,7 @@ def test_ltc_of_a_tube_is_the_rectangle_it_shows(ltc64):
 
 @pytest.mark.parametrize("kind", ["disk", "sphere", "tube"])
 def test_shapes_against_brute_force_no_worse_than_their_polygon(ltc64, kind):
-    """A fifth of the 200 lights: the shape's LTC against the brute force over the shape itself
+    """Ten of the 200 lights in each roughness band: the shape's LTC against the brute force over the shape itself
     (a tube's side, ends dark), no worse in any roughness band than the LTC polygon integral
     (64-gon of the same area; a sphere's cap rim; the rectangle a tube shows the point)."""
     t1, t2 = (np.ascontiguousarray(t, np.float64) for t in ltc64)
@@ -97,7 +97,7 @@ def test_shapes_against_brute_force_no_worse_than_their_polygon(ltc64, kind):
     shade = {"disk": envbake.ltc_disk_shade, "sphere": envbake.ltc_sphere_shade,
              "tube": envbake.ltc_line_shade}[kind]
     albedo, rows = {}, []
-    for r, NoV, shape in area_cases.shape_cases(kind)[::5]:
+    for r, NoV, shape in area_cases.per_band(area_cases.shape_cases(kind), 10):
         v = area_cases.view(NoV)
         ref = naive.shape_ggx(N, v, r * r, lambda d: hits(d, *shape), grid=256)
         got = float(shade(ltc64, N, v, r, *shape))
