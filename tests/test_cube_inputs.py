@@ -50,7 +50,7 @@ def test_a_cube_on_the_output_lattice_is_level0(latlong, tmp_path, layout, ext):
     assert r.exit_code == 0, r.stderr
     out = tmp_path / ("level0.exr" if (layout, ext) == ("cube", "exr") else "level0.dds")
     level0 = _level0(cube, out, FACE, "--format", "rgba32f")
-    kind, faces, _, lattice = read_raw(cube)
+    kind, faces, _, lattice, _ = read_raw(cube)
     assert kind == "cube" and faces.shape == (6, FACE, FACE, 3)
     assert np.array_equal(level0, faces), np.abs(level0 - faces).max()
 
