@@ -61,6 +61,8 @@ LEVEL0_TOLERANCE = 0.25          # percent, at most --tolerance
 # A glTF light's faces are 8-bit RGBD PNGs: Babylon.js's hold 8 bits of L^(1/4.84), which alone
 # puts level 0 at 0.41-0.76% mean on the 18 photographed HDRIs (docs/engines-gltf.md)
 LEVEL0_TOLERANCE_RGBD8 = 1.0     # percent, at most --tolerance
+# BC6H's blocks alone put level 0 at 0.32% mean (sky_sun, 32^2 faces, ispc_texcomp)
+LEVEL0_TOLERANCE_BC6H = 1.0      # percent, at most --tolerance
 LUT_REFERENCE_SAMPLES = 8192
 
 
@@ -138,7 +140,9 @@ def _manifest_files(folder, source):
                               _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None,
                               _phong_of(out, path) if kind == "specular" else None,
                               _roughness_of(out) if kind == "specular" else None, frame,
-                              form=out["kind"] if out["kind"] in FORMS else None))
+                              form=out["kind"] if out["kind"] in FORMS else None,
+                              level0_tolerance=LEVEL0_TOLERANCE_BC6H
+                              if out.get("pixel_format") == "bc6h" else LEVEL0_TOLERANCE))
     if not files:
         raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
     return files
