@@ -468,7 +468,9 @@ def main():
         ("bake 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake")], None),
         *[(f"bake --target {t} 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, f"bake_{t}"),
                                            "--target", t], None)
-          for t in ("babylon", "filament", "bevy")],
+          for t in ("babylon", "filament", "bevy", "cesium", "playcanvas")],
+        ("bake --target gltf 1024x512", [exe, "bake", sky, "-o", os.path.join(tmp, "bake_gltf.glb"),
+                                         "--target", "gltf"], None),
         ("bake data_synthetic/* (array of 4)", [exe, "bake", *synthetic, "-o",
                                                 os.path.join(tmp, "bake_synthetic")], None),
         ("check bake 1024x512", [exe, "check", os.path.join(tmp, "warm"), "-s", sky], None),
@@ -502,6 +504,7 @@ def main():
     cold = run_process([exe, "bake", sky, "-o", os.path.join(tmp, "cold")], env)[0]
     again = run_process([exe, "bake", sky, "-o", os.path.join(tmp, "cold")], env)[0]
     shutil.rmtree(cold_dir, ignore_errors=True)
+    __import__("coldstart").main(["--repeat", str(repeats)])    # per kernel -> coldstart_results.md
     out(f"Cold start, `bake` 1024x512 with an empty NUMBA_CACHE_DIR: {cold:.1f} s (compiles every "
         f"kernel); the next run with that cache: {again:.2f} s.")
     out()
@@ -602,6 +605,8 @@ def main():
     shutil.rmtree(tmp, ignore_errors=True)
     with open(args.output, "w") as f:
         f.write("\n".join(lines) + "\n")
+    if not args.quick:      # level 0 and huge inputs: benchmarks/level0_results.md
+        subprocess.run([sys.executable, os.path.join(HERE, "level0.py")], check=True)
 
 
 def smoke(exe, output):

@@ -24,7 +24,7 @@ def command(bake, source, kind, samples, tolerance, detect, as_json, environment
     """Check BAKE (a bake folder, or one DDS/KTX2/EXR cube map, six '{face}' files with a
     '{level}' too, an SH JSON or a LUT image) against the definitions evaluated by brute
     force on the source. Exit 0 when every level's mean error is within --tolerance (level 0,
-    the source resampled, within 0.5%), 1 when not; a failing file's conventions are detected
+    the source resampled, within 0.25%), 1 when not; a failing file's conventions are detected
     and named as envbake options.
 
     \b
@@ -37,7 +37,7 @@ def command(bake, source, kind, samples, tolerance, detect, as_json, environment
     result = envbake.check(bake, source, kind=kind, samples=samples, tolerance=tolerance,
                            detect=detect, sanitize=o["sanitize"], input_space=o["input_space"],
                            working_space=o["output_space"], rotate=o["rotate"], up=o["up"],
-                           mirror=o["mirror"])
+                           mirror=o["mirror"], input_transfer=o["input_transfer"])
     if as_json:
         click.echo(json.dumps(result.to_dict(), indent=2))
     else:

@@ -7,9 +7,10 @@ values are fractions of F0 in [0, 1], reports the absolute error instead.
 
 References, all in the world frame of the source with the frame options given, none of them
 made with the baker's split, points, trees or samples (reference.py):
-- specular level 0: the source area-resampled onto the file's lattice (8 x 8 sub-samples a
-  texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
-- irradiance: E/pi by direct clamped-cosine convolution of the source (harmonics.irradiance_at);
+- specular level 0: the source's area average over each texel of the file's lattice (boxes
+  where the source has at least as many texels, else its bilinear interpolant; 24 x 24
+  sub-samples a texel); level i >= 1: P(r) at alpha = (i/(L-1))^2 summed directly over the source's texels;
+- irradiance: E/pi by direct clamped-cosine sums over the source's texels (reference.py);
 - SH: the projection of the source; both rows compared through the irradiance they evaluate
   to at 6 x 16 x 16 directions, `radiance` as (A_l/pi) L_lm and `irradiance` as stored against
   (A_l/pi) w_l L_lm with the file's window;
@@ -26,12 +27,14 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, UsageError
-from ..io import images, sh_json
+from ..io import cesium_sh, gltf, gltf_ibl, images, playcanvas_atlas, sh_json
 from ..lighting.colour import luminance_weights
-from ..lighting.harmonics import cosine_lobe, band_of, irradiance_at, irradiance_coefficients, project, sh_basis
+from ..lighting.harmonics import cosine_lobe, band_of, irradiance_coefficients, project, sh_basis
 from ..lighting.lut import brdf_lut, multiscatter_layout
 from ..lighting.roughness import level_roughness
-from ..sphere.geometry import cube_directions, texel_directions
+from ..lighting.specular import largest_face
+from ..sphere.geometry import cube_directions, latlong_directions, texel_directions
+from ..sphere.resample import Source, downsample_latlong, to_cube
 from . import detection, reference
 from .measure import relative_errors, sample_texels, summarise
 from ..pipeline.baking import file_sha256
@@ -40,13 +43,26 @@ from ..pipeline.inputs import (GPU_CONTAINERS, extension, load_environment, read
 
 KINDS = ("specular", "irradiance", "sh", "lut")
 MANIFEST_KINDS = {"specular": "specular", "irradiance": "irradiance", "sh": "sh", "brdf_lut": "lut",
-                  "babylon_env": "specular"}
+                  "babylon_env": "specular", "gltf_light": "specular", "cesium_sh": "irradiance",
+                  "playcanvas_atlas": "specular", "playcanvas_skybox": "specular"}
+# engine files that are not cube maps: Cesium's SH rows, evaluated as its shader does on a
+# cube of ENGINE_SH_SIZE (read_cube_file); PlayCanvas's equirect RGBP atlas and skybox
+# (panorama_figures)
+FORMS = ("cesium_sh", "playcanvas_atlas", "playcanvas_skybox")
+PANORAMAS = ("playcanvas_atlas", "playcanvas_skybox")
+ENGINE_SH_SIZE = 32
 DEFAULT_SAMPLES = 512
 DEFAULT_TOLERANCE = 3.0          # percent
 # Level 0 holds the source itself, resampled: no lobe, no sampling, nothing to approximate
-# but the area average. envbake's is within ~0.1% of check's; point-splatted hot texels (a
-# grid of 1, 2 or 3 columns of points a texel) measured 0.95% on the forest HDRI.
-LEVEL0_TOLERANCE = 0.5           # percent, at most --tolerance
+# but the area average. envbake's is within 0.02% of check's on the forest HDRI; point-
+# splatted hot texels (a grid of 1, 2 or 3 columns of points a texel) measured 0.38%, a
+# cube input blurred by (1, 6, 1)/8 about 15%.
+LEVEL0_TOLERANCE = 0.25          # percent, at most --tolerance
+# A glTF light's faces are 8-bit RGBD PNGs: Babylon.js's hold 8 bits of L^(1/4.84), which alone
+# puts level 0 at 0.41-0.76% mean on the 18 photographed HDRIs (docs/engines-gltf.md)
+LEVEL0_TOLERANCE_RGBD8 = 1.0     # percent, at most --tolerance
+# BC6H's blocks alone put level 0 at 0.32% mean (sky_sun, 32^2 faces, ispc_texcomp)
+LEVEL0_TOLERANCE_BC6H = 1.0      # percent, at most --tolerance
 LUT_REFERENCE_SAMPLES = 8192
 
 
@@ -88,10 +104,13 @@ class BakeFile:
     kind: str
     cube: int = 0        # which cube of an array (or object of an SH array)
     multiscatter: bool = False
-    sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH
+    sh: Optional[tuple] = None     # (bands, window) of an irradiance map made from SH, or of a
+                                   # glTF light's coefficients
     exponents: Optional[list] = None   # a Phong bake's exponent per level (--lobe phong)
     roughness: Optional[list] = None   # each level's perceptual roughness, as the manifest says
     frame: Optional[np.ndarray] = None # an engine target's frame F (engine = F @ envbake direction)
+    level0_tolerance: float = LEVEL0_TOLERANCE   # percent (at most --tolerance)
+    form: Optional[str] = None         # an engine's own form of the data (FORMS), else None
 
 
 # --------------------------------------------------------------------------- what the bake holds
@@ -120,7 +139,10 @@ def _manifest_files(folder, source):
                               bool(out.get("multiscatter", False)),
                               _sh_of_irradiance(out, records, cube, path) if kind == "irradiance" else None,
                               _phong_of(out, path) if kind == "specular" else None,
-                              _roughness_of(out) if kind == "specular" else None, frame))
+                              _roughness_of(out) if kind == "specular" else None, frame,
+                              form=out["kind"] if out["kind"] in FORMS else None,
+                              level0_tolerance=LEVEL0_TOLERANCE_BC6H
+                              if out.get("pixel_format") == "bc6h" else LEVEL0_TOLERANCE))
     if not files:
         raise InputError(f"{path}: lists no specular, irradiance, SH or LUT file")
     return files
@@ -175,6 +197,36 @@ def _target_frame(manifest, path):
     return frame
 
 
+def _gltf_files(path):
+    """The light of a glTF (EXT_lights_image_based) as two files to check, its specular chain
+    and its coefficients, in the frame and mapping its envbake record names (a light envbake
+    did not write: as Babylon.js's loader reads it)."""
+    from ..pipeline import gltf_target, targets
+    doc = gltf.read(path).doc
+    index, light = gltf_ibl.find_light(doc, path)
+    manifest = light.get("extras", {}).get("envbake")
+    name = os.path.basename(path)
+    if isinstance(manifest, dict):
+        frame = _target_frame(manifest, path)
+        outputs = [o for o in manifest.get("outputs", []) if isinstance(o, dict)]
+        records = [o for o in outputs if o.get("kind") == "gltf_light"]
+        roughness = _roughness_of(records[0]) if records else None
+        sh = [o for o in outputs if o.get("kind") == "sh"]
+        window = sh[0].get("window") if sh and isinstance(sh[0].get("window"), dict) else {"kind": "none"}
+    else:                         # another tool's light: what Babylon.js's loader reads
+        frame = np.asarray(targets.TARGETS["gltf"].frame, float)
+        try:
+            roughness = gltf_target.babylon_roughness(int(light["specularImageSize"]),
+                                                      len(light["specularImages"]))
+        except (KeyError, TypeError, ValueError, ZeroDivisionError):
+            raise InputError(f"{path}: light {index} needs specularImageSize and at least two "
+                             "levels of specularImages") from None
+        window = {"kind": "none"}
+    return [BakeFile(path, f"{name} specular", "specular", roughness=roughness, frame=frame,
+                     level0_tolerance=LEVEL0_TOLERANCE_RGBD8),
+            BakeFile(path, f"{name} irradianceCoefficients", "sh", sh=(3, window), frame=frame)]
+
+
 def _cube_of_source(sources, source):
     """The index of `source` among a manifest's sources (by content), 0 when not listed."""
     if len(sources) <= 1 or "{face}" in source:
@@ -216,6 +268,11 @@ def bake_files(bake, source, kind=None):
         return files
     if "{face}" not in bake and not os.path.exists(bake):
         raise InputError(f"{bake}: no such file or folder")
+    if extension(bake) in gltf.EXTENSIONS:
+        files = [f for f in _gltf_files(bake) if kind in (None, f.kind)]
+        if not files:
+            raise InputError(f"{bake}: a glTF light holds a specular chain and SH, not {kind}")
+        return files
     return [BakeFile(bake, os.path.basename(bake) or bake, kind or _guess_kind(bake))]
 
 
@@ -232,7 +289,20 @@ def read_face_levels(pattern):
     return levels, "gl"
 
 
+def cesium_sh_cube(path, size=ENGINE_SH_SIZE):
+    """Cesium's SH rows (NAME_sh.json) evaluated at every texel of a 'gl' cube as
+    czm_sphericalHarmonics does: max(0, c0 + c1 y + c2 z + c3 x + c4 xy + c5 yz
+    + c6 (3z^2 - 1) + c7 zx + c8 (x^2 - y^2))."""
+    c, _ = cesium_sh.read(path)
+    d = cube_directions(size).reshape(-1, 3)
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    terms = np.stack([np.ones_like(x), y, z, x, x * y, y * z, 3 * z * z - 1, z * x, x * x - y * y], 1)
+    return np.maximum(terms @ c, 0.0).reshape(6, size, size, 3).astype(np.float32)
+
+
 def read_cube_file(f):
+    if f.form == "cesium_sh":
+        return [cesium_sh_cube(f.path)], "gl"
     if "{face}" in f.path:
         return read_face_levels(f.path)
     return read_cube_levels(f.path, f.cube)
@@ -261,10 +331,15 @@ class Reference:
         self._level0 = {}
 
     def level0_cube(self, n, lattice):
-        """Specular level 0 of face n on `lattice` (6, n, n, 3)."""
+        """Specular level 0 of face n on `lattice` (6, n, n, 3), whole (for detection.py)."""
         if (n, lattice) not in self._level0:
-            self._level0[n, lattice] = reference.level0(self.env, n, lattice)
+            self._level0[n, lattice] = to_cube(self.env, n, lattice)
         return self._level0[n, lattice]
+
+    def level0(self, n, lattice, index):
+        """Specular level 0 of face n on `lattice` at flat texel indices `index` (K, 3), by
+        the sub-sampled definition (reference.level0)."""
+        return reference.level0(self.env, n, lattice, index)
 
     def specular(self, dirs, alpha, exponent=0):
         return reference.specular(self._texels, dirs, alpha, exponent)
@@ -273,7 +348,7 @@ class Reference:
         """E/pi at `dirs`: exact, or with sh = (bands, window) band-limited as an SH bake
         defines it, (A_l/pi) w_l L_lm of the source's projection."""
         if sh is None:
-            return irradiance_at(self.env, dirs).astype(np.float64)
+            return reference.irradiance(self._texels, dirs)
         bands, window = sh
         return sh_basis(bands, dirs) @ irradiance_coefficients(project(self.env, bands), window)
 
@@ -298,8 +373,8 @@ def specular_figures(f, levels, lattice, ref, samples):
                                  f"{len(f.roughness)} roughness values")
             r = (f.roughness[level] if f.roughness is not None
                  else level_roughness("envbake", level, len(levels)))
-            expected = (ref.level0_cube(n, lattice).reshape(-1, 3)[index].astype(np.float64)
-                        if level == 0 else ref.specular(dirs, r * r))
+            expected = (ref.level0(n, lattice, index) if level == 0
+                        else ref.specular(dirs, r * r))
             label = f"{r:.3g}"
             kind = "specular"
         rows.append(LevelFigure(f.name, kind, level, n, label,
@@ -321,16 +396,40 @@ def irradiance_figures(f, levels, lattice, ref, samples):
 SH_CHECK_SIZE = 16
 
 
+def _sh_rows(f):
+    """(bands, radiance or None, irradiance, window) of an SH JSON file or of a glTF light's
+    irradianceCoefficients (E/pi rows in envbake's basis, radiance unknown)."""
+    if extension(f.path) not in gltf.EXTENSIONS:
+        bands, radiance, irradiance, window, _ = sh_json.read(f.path, f.cube)
+        return bands, radiance, irradiance, window
+    from ..pipeline.gltf_target import irradiance_rows
+    index, light = gltf_ibl.find_light(gltf.read(f.path).doc, f.path)
+    convention = light.get("extras", {}).get("envbake", {}).get("target", {}).get("convention",
+                                                                                     "babylon")
+    try:
+        irradiance = irradiance_rows(light["irradianceCoefficients"], convention)
+    except (KeyError, TypeError, ValueError, InputError):
+        raise InputError(f"{f.path}: light {index}'s irradianceCoefficients must be 9 rows of 3 "
+                         "finite numbers") from None
+    return 3, None, irradiance, f.sh[1]
+
+
 def sh_figures(f, ref):
-    """Rows for an SH JSON file, and how to detect its conventions."""
-    bands, radiance, irradiance, window, _ = sh_json.read(f.path, f.cube)
+    """Rows for an SH JSON file (or a glTF light's coefficients), and how to detect its
+    conventions."""
+    bands, radiance, irradiance, window = _sh_rows(f)
     expected = project(ref.env, bands)
     basis = sh_basis(bands, cube_directions(SH_CHECK_SIZE).reshape(-1, 3))
     lobe = (cosine_lobe(bands) / math.pi)[band_of(bands)][:, None]
     rows = []
-    for label, file_rows, ref_rows in (
-            ("radiance", lobe * radiance, lobe * expected),
-            ("irradiance", irradiance, irradiance_coefficients(expected, window))):
+    if radiance is None:             # as the irradiance rows imply, for the basis detection
+        factor = irradiance_coefficients(np.ones_like(irradiance), window)
+        radiance = np.divide(irradiance, factor, out=np.zeros_like(irradiance), where=factor != 0)
+        pairs = []
+    else:
+        pairs = [("radiance", lobe * radiance, lobe * expected)]
+    pairs.append(("irradiance", irradiance, irradiance_coefficients(expected, window)))
+    for label, file_rows, ref_rows in pairs:
         errors = relative_errors(basis @ file_rows, basis @ ref_rows, ref.weights)
         rows.append(LevelFigure(f.name, "sh", None, bands, label, *summarise(errors), basis.shape[0]))
     return rows, lambda: detection.sh_conventions(f.name, radiance, irradiance, expected, window,
@@ -345,11 +444,87 @@ def lut_figures(f, table, single):
                         *summarise(errors), table.shape[0] * table.shape[1], "absolute")]
 
 
+def _panorama_texels(h, w, count, seed):
+    """Flat indices of `count` texels of an h x w panorama (all when count >= h w), sorted."""
+    if count >= h * w:
+        return np.arange(h * w)
+    return np.sort(np.random.default_rng(seed).choice(h * w, count, replace=False))
+
+
+def panorama_figures(f, ref, samples):
+    """Rows for PlayCanvas's envAtlas (every rect inside its seam, and the seams) or skybox:
+    each texel of a panorama (u, v) holds PlayCanvas direction PANORAMA_FRAME e(u, v), in the
+    target's frame. Level 0 and its mips against the source's area average over the texel's
+    (u, v) footprint (8 x 8 sub-samples), GGX level l against P at alpha = (2l/11)^2 (1 at
+    l = 6), the ambient rect against exact E/pi; each reference through the file's own 8-bit
+    RGBP (and its clamp at 64), so the rows measure the baker, not the format."""
+    pa = playcanvas_atlas
+    turn = np.asarray(pa.PANORAMA_FRAME, float)
+    env = ref.env
+    panorama = Source(env.kind, env.pixels, env.lattice, turn.T @ env.frame)
+    if f.form == "playcanvas_skybox":
+        parts = [(0, "0", pa.read_rgbp_png(f.path), None)]
+    else:
+        atlas = pa.read_atlas(f.path)
+        parts = ([(0, "0" + (f", mip {m}" if m else ""), p, None)
+                  for m, p in enumerate(atlas["shiny"])]
+                 + [(l, f"{pa.ggx_roughness(l):.3g}", atlas["ggx"][l], pa.ggx_roughness(l))
+                    for l in pa.GGX_LEVELS] + [(None, "E/pi (ambient)", atlas["ambient"], "E")])
+    rows = []
+    for seed, (level, label, values, what) in enumerate(parts):
+        # a latlong source in this frame at the panorama's size is its own level 0 (each texel
+        # the source texel's average over itself); wide panoramas are compared reduced
+        same = (env.kind == "latlong" and env.pixels.shape[:2] == values.shape[:2]
+                and np.array_equal(panorama.frame, np.eye(3)))
+        own = np.ascontiguousarray(env.pixels, np.float32) if same else None
+        while values.shape[1] > reference.PANORAMA_WIDTH and not values.shape[0] % 2:
+            values = downsample_latlong(np.ascontiguousarray(values, np.float32))
+            own = None if own is None else downsample_latlong(own)
+            label = f"{label} (at {values.shape[1]} wide)"
+        h, w = values.shape[:2]
+        index = _panorama_texels(h, w, samples, seed)
+        if what is None:
+            expected = (own if own is not None else reference.panorama_level0(panorama, w, h)).reshape(-1, 3)[index]
+        else:
+            dirs = latlong_directions(w, h).reshape(-1, 3)[index] @ turn.T
+            expected = ref.irradiance(dirs) if what == "E" else ref.specular(dirs, what * what)
+        expected = pa.rgbp_decode(pa.rgbp_encode(expected, warn=False))
+        rows.append(LevelFigure(f.name, "specular" if what != "E" else "irradiance", level, w, label,
+                                *summarise(relative_errors(values.reshape(-1, 3)[index].astype(np.float64),
+                                                           expected.astype(np.float64), ref.weights)),
+                                len(index)))
+    if f.form == "playcanvas_atlas":
+        rects = [*pa.SHINY, *pa.GGX.values(), pa.AMBIENT]
+        border = lambda a: np.concatenate([a[0], a[-1], a[1:-1, 0], a[1:-1, -1]])
+        got = np.concatenate([border(pa.rect_pixels(atlas["atlas"], r)) for r in rects])
+        want = np.concatenate([border(pa.with_seam(pa.rect_pixels(atlas["atlas"], r)[1:-1, 1:-1]))
+                               for r in rects])
+        rows.append(LevelFigure(f.name, "seams", None, pa.SIZE, "seams continue the rects",
+                                *summarise(relative_errors(got.astype(np.float64),
+                                                           want.astype(np.float64), ref.weights)),
+                                len(got)))
+    return rows, lambda: _panorama_conventions(f, parts[0][2], ref, samples)
+
+
+def _panorama_conventions(f, level0, ref, samples):
+    """Findings for a panorama file: its level 0 as a cube, through cube_conventions, against
+    a reference clamped as RGBP clamps (a sun's 64 would otherwise read as a scale)."""
+    import copy
+    turn = np.asarray(playcanvas_atlas.PANORAMA_FRAME, float)
+    cube = to_cube(Source("latlong", np.ascontiguousarray(level0, np.float32), "gl", turn), 64)
+    clamped = copy.copy(ref)
+    clamped.level0_cube = lambda n, lattice: np.minimum(ref.level0_cube(n, lattice),
+                                                        playcanvas_atlas.RGBP_MAX)
+    as_cube = BakeFile(f.path, f.name, "specular", frame=f.frame)
+    return detection.cube_conventions(as_cube, [cube], "gl", clamped, samples)
+
+
 # --------------------------------------------------------------------------- the check
 
-def _load_in_frame(source, frame, load_options):
-    """The source, turned into a target bake's engine frame (None: envbake's own)."""
-    env = load_environment(source, **load_options)
+def _load_in_frame(source, frame, working_size, load_options):
+    """The source, turned into a target bake's engine frame (None: envbake's own), read for
+    cube faces up to working_size (load_environment)."""
+    env = load_environment(source, working_size=working_size, **load_options)
     if frame is not None:
         env.frame = frame @ env.frame
     return env
@@ -369,6 +544,9 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
     files = bake_files(bake, source, kind)
     result = CheckResult(os.fspath(bake), source, float(tolerance), int(samples))
     ref = None
+    cubes = {id(f): read_cube_file(f) for f in files
+             if f.kind in ("specular", "irradiance") and f.form not in PANORAMAS}
+    working_size = max([largest_face()] + [levels[0].shape[1] for levels, _ in cubes.values()])
     for f in files:
         if f.kind == "lut":
             table = read_lut(f.path)
@@ -376,16 +554,18 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
             rows = lut_figures(f, table, single)
             conventions = lambda: detection.lut_conventions(f.name, table, single)
         else:
-            ref = ref or Reference(_load_in_frame(source, f.frame, load_options))
-            if f.kind == "sh":
+            ref = ref or Reference(_load_in_frame(source, f.frame, working_size, load_options))
+            if f.form in PANORAMAS:
+                rows, conventions = panorama_figures(f, ref, samples)
+            elif f.kind == "sh":
                 rows, conventions = sh_figures(f, ref)
             else:
-                levels, lattice = read_cube_file(f)
+                levels, lattice = cubes[id(f)]
                 figures = specular_figures if f.kind == "specular" else irradiance_figures
                 rows = figures(f, levels, lattice, ref, samples)
                 conventions = lambda: detection.cube_conventions(f, levels, lattice, ref, samples)
         for row in rows:
-            row.tolerance = (min(tolerance, LEVEL0_TOLERANCE)
+            row.tolerance = (min(tolerance, f.level0_tolerance)
                              if row.kind == "specular" and row.level == 0 else float(tolerance))
             row.passed = bool(row.mean <= row.tolerance)
         result.figures.extend(rows)

@@ -1,9 +1,10 @@
 """The definitions of SPEC.md evaluated on a source, for `envbake check`, independently of how
 the baker computes them: no hot/residual split, no points, trees, splats or sample sets.
 
-- Specular level 0: the source area-resampled onto the file's lattice (sphere/resample.py's
-  to_cube, with 8 x 8 bilinear sub-samples a texel where the baker uses 4 x 4); to_cube is
-  tested against tests/naive.py's numpy area average.
+- Specular level 0: the source's area average over each texel of the file's lattice, read as
+  boxes or as its bilinear interpolant by the rule of sphere/resample.py (reading()), from
+  LEVEL0_SUB_SAMPLES^2 sub-samples a texel (resample.subsampled), not the baker's exact
+  overlaps or its symmetries; tested against tests/naive.py's area average.
 - Specular level i >= 1, alpha = r_i^2 (or every level of a Phong bake, with (r.l)+^n_i in
   place of D(h)(r.l)+): the definition summed over the source's own texels, each at its
   centre with its solid angle,
@@ -18,22 +19,37 @@ the baker computes them: no hot/residual split, no points, trees, splats or samp
   (lobe_width), so a source is summed at full resolution for the narrow lobes. The sum is
   lighting/specular.py's lobe_sum kernel (tested against tests/naive.py's
   prefilter_brute_force); nothing else of the baker is used.
+- Exact irradiance: E/pi = (1/pi) sum_j L_j omega_j (n.w_j)+ over the same texels (those
+  under 1/16 of the widest lobe), in numpy; the baker's own convolution
+  (harmonics.irradiance_at) reduces the source to 64 a face first and is not used here.
 """
 import math
 
 import numpy as np
 
-from ..lighting.specular import _direct_at, lobe_width
+from ..lighting.specular import direct_at, lobe_width
 from ..sphere.geometry import cube_directions, cube_solid_angles, latlong_directions, latlong_solid_angles
-from ..sphere.resample import Source, downsample_cube, downsample_latlong, to_cube
+from ..sphere.resample import (Source, downsample_cube, downsample_latlong, subsampled, to_cube,
+                               to_latlong)
 
-LEVEL0_SAMPLES = 8          # sub-samples a texel side of check's level 0
+LEVEL0_SUB_SAMPLES = 24     # sub-samples a texel side of check's level 0
+PANORAMA_SAMPLES = 16       # ... of an engine's equirect level 0, and PANORAMA_SPAN across its
+PANORAMA_SPAN = 4096        # width at least: twice the baker's (pipeline/targets.py)
+PANORAMA_WIDTH = 512        # wider panoramas are compared after exact 2 x 2 reductions
 TEXELS_PER_LOBE = 16.0      # source texels at most 1/16 of the lobe across
 
 
-def level0(env, n, lattice):
-    """Specular level 0 of face n on `lattice`: the source's area average per texel."""
-    return to_cube(env, n, lattice, min_samples=LEVEL0_SAMPLES)
+def level0(env, n, lattice, index):
+    """Specular level 0 of face n on `lattice` at flat texel indices `index` (K, 3): the
+    source's area average per texel, by sub-samples."""
+    return subsampled(env, "cube", n, lattice, index=index, k=LEVEL0_SUB_SAMPLES)
+
+
+def panorama_level0(source, width, height):
+    """An equirect level 0 of width x height (envbake's latlong mapping of `source`'s world):
+    the source's area average over each texel's (u, v) footprint."""
+    return to_latlong(source, width, height,
+                      min_samples=max(PANORAMA_SAMPLES, -(-PANORAMA_SPAN // width)))
 
 
 class SourceTexels:
@@ -66,8 +82,7 @@ class SourceTexels:
         img = np.ascontiguousarray(env.pixels, np.float32)
         if env.kind == "cube" and getattr(env, "lattice", "gl") == "exr":
             # OpenEXR's lattice has no exact 2x2 reduction: its area average on the 'gl' lattice
-            img = to_cube(Source("cube", img, "exr"), 1 << max(0, img.shape[1].bit_length() - 1),
-                          min_samples=LEVEL0_SAMPLES)
+            img = to_cube(Source("cube", img, "exr"), 1 << max(0, img.shape[1].bit_length() - 1))
         return img, env.kind
 
     def _points(self, img, kind):
@@ -103,5 +118,16 @@ def specular(texels, dirs, alpha, exponent=0):
     """P(r) at world directions `dirs` (K, 3) by the direct sum over the source's texels:
     GGX's lobe at alpha, or with exponent n > 0 Phong's (r.l)+^n (SPEC.md, --lobe phong)."""
     src_dirs, energy = texels.points_for(alpha, exponent)
-    return _direct_at(np.ascontiguousarray(dirs, np.float64), src_dirs, energy, alpha,
-                      float(exponent))
+    return direct_at(dirs, src_dirs, energy, alpha, exponent)
+
+
+def irradiance(texels, dirs):
+    """Exact E/pi at world directions `dirs` (K, 3): the clamped-cosine sum over the source's
+    texels (the level points_for gives the widest GGX lobe)."""
+    src_dirs, energy = texels.points_for(1.0)
+    dirs = np.asarray(dirs, np.float64).reshape(-1, 3)
+    out = np.empty((dirs.shape[0], 3))
+    for start in range(0, dirs.shape[0], 256):
+        cosine = np.maximum(dirs[start:start + 256] @ src_dirs, 0.0)
+        out[start:start + 256] = cosine @ energy[:3].T / math.pi
+    return out

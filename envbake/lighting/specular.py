@@ -11,11 +11,11 @@ texel of direction r stores (SPEC.md)
 
 The weight D(h)(r.l)+ depends only on the angle between r and l, so P is a convolution of
 the sphere with a zonal kernel. Everything starts from one area resampling of the source
-onto a cube (sphere/resample.py: each texel the mean of the bilinear source over its solid
-angle, 4 x 4 sub-samples or more). Then, per level:
+onto a cube (sphere/resample.py: each texel the source's exact area average). Then, per level:
 
-- Level 0 (alpha = 0) is that cube itself, reduced to the level's size: area-exact, with no
-  split, no points and no splats.
+- Level 0 (alpha = 0) is that cube itself (or the source resampled at the level's size):
+  area-exact, with no split, no points and no splats; a cube on the output's lattice is
+  its own level 0.
 - Wide lobes (r >= 0.4 at the default sizes, Split.mip_points): P summed directly over an
   energy mip of the whole environment whose texels are at most 1/3 of the lobe across, each
   texel's energy at its luminance-weighted centre (energy_mips), so a sun stays where it is:
@@ -57,13 +57,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .brdf import d_ggx
 from .colour import luminance_weights
 from .roughness import CMFT_GLOSS_BIAS, CMFT_GLOSS_SCALE, level_roughness
-from ..config import MAX_SIZE, NJIT, NJIT_FAST, NJIT_PARALLEL, SPECULAR_MIN_FACE, SPECULAR_SIZE
+from ..config import MAX_SIZE, NJIT, NJIT_FAST, SPECULAR_MIN_FACE, SPECULAR_SIZE
 from ..errors import UsageError
+from ..threads import for_rows
 from ..sphere.geometry import (cube_directions, cube_solid_angles, directions_to_face,
                                lattice_code, texel_direction, texel_directions)
 from ..sphere.resample import Source, cube_pyramid, pad_pyramid, sample_cube_trilinear, to_cube
@@ -75,7 +76,6 @@ MEDIAN_RATIO = 8.0     # but never below MIN_HOT_RATIO x the mean
 MAX_HOT = 1 << 16       # at most this many hot texels (the threshold rises past it)
 LOBES = ("ggx", "phong")
 DEFAULT_SAMPLES = 128   # per texel of a sampled level (error ~1/sqrt(samples))
-LEVEL0_SAMPLES = 4      # sub-samples per texel side at least, for an area-exact level 0
 LOD_BIAS = -0.5         # Krivanek & Colbert use +1; measured against the brute force, -0.5 is
                         # 2-4x more accurate at the same cost (benchmarks/)
 MAX_SOURCE_SIZE = 512
@@ -358,54 +358,80 @@ def hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top, stac
     return h0, h1, h2
 
 
-@njit(**NJIT_PARALLEL)
-def _prefilter_faces(n, lattice, face0, face1, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
-                     n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha,
-                     exponent):
-    nf = face1 - face0
-    out = np.empty((nf, n, n, 3), np.float32)
-    nsamples = s_dirs.shape[0]
+@njit(**NJIT)
+def _sampled_at(rx, ry, rz, s_dirs, s_nol, wsum, s_lod, pyr, offsets, sizes, n_dirs, n_energy,
+                n_cos_open, n_first, n_last, top, stack, alpha, exponent):
+    """P(r) of a sampled level: the residual's samples in r's tangent frame plus the hot
+    points' part (the module docstring's P_res + L_hot)."""
+    t, b = tangent_frame(rx, ry, rz)
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    for k in range(s_dirs.shape[0]):
+        lx = t[0] * s_dirs[k, 0] + b[0] * s_dirs[k, 1] + rx * s_dirs[k, 2]
+        ly = t[1] * s_dirs[k, 0] + b[1] * s_dirs[k, 1] + ry * s_dirs[k, 2]
+        lz = t[2] * s_dirs[k, 0] + b[2] * s_dirs[k, 1] + rz * s_dirs[k, 2]
+        cr, cg, cb = sample_cube_trilinear(pyr, offsets, sizes, s_lod[k], lx, ly, lz)
+        a0 += cr * s_nol[k]
+        a1 += cg * s_nol[k]
+        a2 += cb * s_nol[k]
+    h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
+                         stack, alpha, exponent)
+    return a0 / wsum + h0, a1 / wsum + h1, a2 / wsum + h2
+
+
+@njit(**NJIT)
+def _prefilter_rows(row0, row1, n, lattice, face, s_dirs, s_nol, s_lod, pyr, offsets, sizes,
+                    n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha,
+                    exponent, out):
+    """Rows row0 .. row1 - 1 of face `face` (n x n) of a sampled level into out (n, n, 3):
+    the filtered samples of the residual plus the hot points' part."""
     wsum = 0.0
-    for k in range(nsamples):
+    for k in range(s_dirs.shape[0]):
         wsum += s_nol[k]
-    for fj in prange(nf * n):
-        face = face0 + fj // n
-        j = fj % n
-        stack = np.empty(stack_size, np.int64)
+    stack = np.empty(stack_size, np.int64)
+    for j in range(row0, row1):
         for i in range(n):
             rx, ry, rz = texel_direction(lattice, face, i, j, n)
-            t, b = tangent_frame(rx, ry, rz)
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            for k in range(nsamples):
-                lx = t[0] * s_dirs[k, 0] + b[0] * s_dirs[k, 1] + rx * s_dirs[k, 2]
-                ly = t[1] * s_dirs[k, 0] + b[1] * s_dirs[k, 1] + ry * s_dirs[k, 2]
-                lz = t[2] * s_dirs[k, 0] + b[2] * s_dirs[k, 1] + rz * s_dirs[k, 2]
-                cr, cg, cb = sample_cube_trilinear(pyr, offsets, sizes, s_lod[k], lx, ly, lz)
-                a0 += cr * s_nol[k]
-                a1 += cg * s_nol[k]
-                a2 += cb * s_nol[k]
-            h0, h1, h2 = hot_sum(rx, ry, rz, n_dirs, n_energy, n_cos_open, n_first, n_last, top,
-                                 stack, alpha, exponent)
-            out[fj // n, j, i, 0] = a0 / wsum + h0
-            out[fj // n, j, i, 1] = a1 / wsum + h1
-            out[fj // n, j, i, 2] = a2 / wsum + h2
-    return out
+            out[j, i, 0], out[j, i, 1], out[j, i, 2] = _sampled_at(
+                rx, ry, rz, s_dirs, s_nol, wsum, s_lod, pyr, offsets, sizes, n_dirs, n_energy,
+                n_cos_open, n_first, n_last, top, stack, alpha, exponent)
 
 
-@njit(**NJIT_PARALLEL)
-def _direct_at(dirs, src_dirs, src_energy, alpha, exponent=0.0):
-    """P(r) at each of `dirs` (K, 3) summed over source points (src_dirs (3, N)): sum L_j
-    omega_j w_j / sum omega_j w_j with w_j = D(h_j)(r.w_j)+ (src_energy rows: L omega,
-    omega)."""
-    out = np.empty((dirs.shape[0], 3))
-    for k in prange(dirs.shape[0]):
+@njit(**NJIT)
+def _prefilter_at_rows(row0, row1, dirs, s_dirs, s_nol, s_lod, pyr, offsets, sizes, n_dirs,
+                       n_energy, n_cos_open, n_first, n_last, top, stack_size, alpha, exponent,
+                       out):
+    """_prefilter_rows at given directions dirs[row0:row1] (K, 3) into out (K, 3)."""
+    wsum = 0.0
+    for k in range(s_dirs.shape[0]):
+        wsum += s_nol[k]
+    stack = np.empty(stack_size, np.int64)
+    for p in range(row0, row1):
+        out[p, 0], out[p, 1], out[p, 2] = _sampled_at(
+            dirs[p, 0], dirs[p, 1], dirs[p, 2], s_dirs, s_nol, wsum, s_lod, pyr, offsets, sizes,
+            n_dirs, n_energy, n_cos_open, n_first, n_last, top, stack, alpha, exponent)
+
+
+@njit(**NJIT)
+def _direct_rows(row0, row1, dirs, src_dirs, src_energy, alpha, exponent, out):
+    """P(r) at dirs[row0:row1] (K, 3) into out (K, 3), summed over source points (src_dirs
+    (3, N)): sum L_j omega_j w_j / sum omega_j w_j with w_j = D(h_j)(r.w_j)+ (src_energy rows:
+    L omega, omega)."""
+    for k in range(row0, row1):
         a0, a1, a2, wsum = lobe_sum(dirs[k, 0], dirs[k, 1], dirs[k, 2], src_dirs, src_energy,
                                     alpha, exponent)
         out[k, 0] = a0 / wsum
         out[k, 1] = a1 / wsum
         out[k, 2] = a2 / wsum
+
+
+def direct_at(dirs, src_dirs, src_energy, alpha, exponent=0.0):
+    """_direct_rows at every one of `dirs` (K, 3): (K, 3) float64."""
+    dirs = np.ascontiguousarray(dirs, np.float64)
+    out = np.empty((dirs.shape[0], 3))
+    for_rows(_direct_rows, dirs.shape[0], dirs, src_dirs, src_energy, float(alpha),
+             float(exponent), out)
     return out
 
 
@@ -448,6 +474,12 @@ def plan(size, levels, samples, source_size):
     return rows
 
 
+def largest_face(size=SPECULAR_SIZE, source_size=None):
+    """The largest cube face prefiltering a chain of face `size` resamples the source onto
+    (split_environment's `full`): what load_environment's working_size needs."""
+    return max(size, source_size or MAX_SOURCE_SIZE, MOMENT_SIZE)
+
+
 def check_options(size, levels):
     if size < 1 or size & (size - 1) or size > MAX_SIZE:
         raise UsageError(f"--size {size} is not a power of two from 1 to {MAX_SIZE}")
@@ -484,9 +516,9 @@ class Split:
     def level0(self, size, lattice="gl"):
         """Level 0 (alpha = 0, the environment itself) of face `size` on `lattice`, area-
         resampled from the whole source: the hot/residual split plays no part in it."""
-        if lattice == "gl":
-            return reduce_cube(self.full, size)
-        return to_cube(self.source, size, lattice, min_samples=LEVEL0_SAMPLES)
+        if lattice == "gl" and size == self.full.shape[1]:
+            return self.full
+        return to_cube(self.source, size, lattice)
 
     def mip_points(self, m):
         """The whole environment's m x m energy mip as points (energy_mips)."""
@@ -572,7 +604,7 @@ def split_environment(env, size, source_size, clamp=None):
     MOMENT_SIZE), split at source_size into the residual and the hot texels."""
     weights = luminance_weights(env.colour_space)
     source = clamped_source(env, clamp, weights)
-    full = to_cube(source, max(size, source_size, MOMENT_SIZE), min_samples=LEVEL0_SAMPLES)
+    full = to_cube(source, max(size, source_size, MOMENT_SIZE))
     residual, hot_dirs, hot_energy = split_hot(reduce_cube(full, source_size), weights)
     pyramid = cube_pyramid(residual)
     return Split(pyramid, hot_dirs, hot_energy, weights, full, source)
@@ -608,11 +640,13 @@ def accurate_level(split, n, lattice, alpha, samples, source_size, pyr, progress
     for face in range(6):      # in chunks, so an interrupt or a progress bar gets a turn
         if direct:
             dirs = texel_directions(np.arange(face * n * n, (face + 1) * n * n), n, lattice)
-            faces.append(_direct_at(dirs, src_dirs, src, alpha, float(exponent)).astype(np.float32)
+            faces.append(direct_at(dirs, src_dirs, src, alpha, exponent).astype(np.float32)
                          .reshape(1, n, n, 3))
         else:
-            faces.append(_prefilter_faces(n, code, face, face + 1, s_dirs, s_nol, s_lod, *pyr,
-                                          *tree, alpha, float(exponent)))
+            out = np.empty((1, n, n, 3), np.float32)
+            for_rows(_prefilter_rows, n, n, code, face, s_dirs, s_nol, s_lod, *pyr, *tree,
+                     float(alpha), float(exponent), out[0])
+            faces.append(out)
         if progress:
             progress(level, face + 1, 6)
     return np.concatenate(faces)
@@ -681,6 +715,41 @@ def prefilter_environment(env, size=SPECULAR_SIZE, levels=None, samples=None, so
         chain.append(accurate_level(split, max(1, size >> level), lattice, r * r,
                                     samples, source_size, pyr, progress, level))
     return chain
+
+
+def prefilter_directions(env, levels, size=SPECULAR_SIZE, samples=None, source_size=None,
+                         clamp=None, progress=None):
+    """P(r) at given world directions instead of a cube's texels, for an engine whose map is
+    not a cube (PlayCanvas's equirect atlas): `levels` a list of (directions (K, 3), perceptual
+    roughness > 0); returns a list of (K, 3) float32. Each level is computed as
+    prefilter_environment computes a level of a chain whose face has about as many texels
+    (6 n^2 = K) and whose level 0 is `size`: direct sums for wide lobes, sampling plus the hot
+    points for narrow ones. progress(level, 1, 1) after each."""
+    _, samples, source_size = check_prefilter_options(env, size, 1, samples, source_size)
+    split = split_environment(env, size, source_size, clamp)
+    pyr = pad_pyramid(split.pyramid)
+    out = []
+    for level, (dirs, roughness) in enumerate(levels):
+        if not roughness > 0:
+            raise ValueError("prefilter_directions computes lobes (roughness > 0); level 0 is "
+                             "the environment resampled")
+        alpha = roughness * roughness
+        dirs = np.ascontiguousarray(np.asarray(dirs, np.float64).reshape(-1, 3))
+        n = max(1, int(round(math.sqrt(dirs.shape[0] / 6.0))))
+        direct, m = level_method(n, alpha, source_size)
+        if direct:
+            src_dirs, src = split.mip_points(direct_mip_size(n, m, split.full.shape[1]))
+            values = direct_at(dirs, src_dirs, src, alpha, 0.0)
+        else:
+            s_dirs, s_nol, s_lod = sample_set(alpha, samples, source_size,
+                                              float(len(split.pyramid) - 1))
+            values = np.empty((dirs.shape[0], 3))
+            for_rows(_prefilter_at_rows, dirs.shape[0], dirs, s_dirs, s_nol, s_lod, *pyr,
+                     *split.hot_tree(alpha), alpha, 0.0, values)
+        out.append(values.astype(np.float32))
+        if progress:
+            progress(level, 1, 1)
+    return out
 
 
 def chain_description(levels, lobe="ggx", exponents=None, size=SPECULAR_SIZE):

@@ -20,7 +20,7 @@ from ..io.atomic import write_bytes
 from ..lighting import colour
 from ..sphere import frames
 from ..lighting.specular import (DEFAULT_SAMPLES, chain_description, default_levels,
-                                 default_source_size)
+                                 default_source_size, largest_face)
 from .conventions import CONVENTIONS
 from .inputs import load_environment
 from .jobs import brdf_lut, irradiance, ltc_tables, prefilter, sh
@@ -38,11 +38,17 @@ def file_sha256(path):
 def _source_record(path, env):
     paths = ([path.replace("{face}", s) for s in ("px", "nx", "py", "ny", "pz", "nz")]
              if "{face}" in path else [path])
-    return {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
-            [file_sha256(p) for p in paths],
-            "layout": env.layout, "kind": env.kind,
-            "size": [env.pixels.shape[1], env.pixels.shape[0]] if env.kind == "latlong"
-            else [env.pixels.shape[1]] * 2}
+    record = {"path": path, "sha256": file_sha256(paths[0]) if len(paths) == 1 else
+              [file_sha256(p) for p in paths],
+              "layout": env.layout, "kind": env.kind,
+              "transfer": "sRGB decoded to linear (IEC 61966-2-1)" if env.transfer == "srgb"
+              else "linear (as stored)",
+              "size": [env.pixels.shape[1] << env.halvings, env.pixels.shape[0] << env.halvings]
+              if env.kind == "latlong" else [env.pixels.shape[1]] * 2}
+    if env.halvings:
+        record["read_as"] = {"size": [env.pixels.shape[1], env.pixels.shape[0]],
+                             "by": "exact 2x2 means, as it was read (docs/inputs.md)"}
+    return record
 
 
 def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples=None,
@@ -52,11 +58,17 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
          lut_format="rg16f", ltc=False, ltc_size=64, ltc_format="rgba32f",
          dds_header="dx10", sanitize=False, input_space=None, output_space=None, rotate=0.0,
          up="y", mirror=None, progress=None, lobe="ggx", phong_exponents=None, multitap=None,
-         target=None, supercompress=None, method="accurate"):
+         target=None, supercompress=None, into=None, gltf_convention=None,
+         input_transfer=None, method="accurate"):
     """Bake inputs into out_dir: sh.json, irradiance.<ext>, specular.<ext>, brdf_lut.<ext>,
     manifest.json; with target ('babylon', 'filament', 'bevy') the engine's own files instead
-    (pipeline/targets.py). cube_format None: rgba16f, or the target's own. Returns the manifest
-    as a dict. progress(label, level, done, total)."""
+    (pipeline/targets.py); with target 'gltf' out_dir is the .glb/.gltf written (into a copy
+    of the model `into`, as gltf_convention 'babylon' or 'spec' reads it: gltf_target.py).
+    cube_format None: rgba16f, or the target's own. Returns the manifest as a dict.
+    progress(label, level, done, total)."""
+    if target != "gltf" and (into is not None or gltf_convention is not None):
+        raise UsageError(f"{'--into' if into is not None else '--gltf-convention'} goes with "
+                         "--target gltf")
     if method == "fast":
         from ..lighting.fastfilter import check_chain
         if target is not None:
@@ -78,7 +90,8 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                             bands=bands, window=window, strength=strength, sanitize=sanitize,
                             input_space=input_space, output_space=output_space, rotate=rotate,
                             up=up, mirror=mirror, progress=progress, cube_format=cube_format,
-                            supercompress=supercompress, lobe=lobe)
+                            supercompress=supercompress, lobe=lobe, into=into,
+                            gltf_convention=gltf_convention, input_transfer=input_transfer)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
                          "add --format ktx2")
@@ -100,12 +113,13 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
     refuse_inputs([os.path.join(out_dir, name) for name in
                    ("sh.json", "irradiance" + ext, "specular" + ext, lut_name, "manifest.json",
                     *ltc_names, *([multitap_name] if multitap else []))], inputs)
-    os.makedirs(out_dir, exist_ok=True)
     sources, coefficients, irradiance_cubes, specular_cubes, source_sizes = [], [], [], [], []
     for path in inputs:
         path = os.fspath(path)
         env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                               working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                               working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                               input_transfer=input_transfer,
+                               working_size=largest_face(size, source_size))
         sources.append(_source_record(path, env))
         source_sizes.append(source_size or default_source_size(env, size))
         c = sh(env, bands=bands, window=window, strength=strength)
@@ -125,6 +139,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
     colour_space = colour.canonical_name(output_space)
     sh_docs = [c.to_dict() for c in coefficients]
+    os.makedirs(out_dir, exist_ok=True)        # only now: a bad input leaves no folder
     write_bytes(os.path.join(out_dir, "sh.json"), sh_json.encode_many(sh_docs).encode())
 
     common = {"envbake:version": __version__, "envbake:colour_space": colour_space}
@@ -190,11 +205,13 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
 
 def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, clamp,
                  irradiance_size, bands, window, strength, sanitize, input_space, output_space,
-                 rotate, up, mirror, progress, cube_format, supercompress, lobe):
-    """bake --target: one environment into the engine's files and manifest.json."""
-    from . import targets
+                 rotate, up, mirror, progress, cube_format, supercompress, lobe, into=None,
+                 gltf_convention=None, input_transfer=None):
+    """bake --target: one environment into the engine's files and manifest.json (gltf: one
+    glTF, the manifest inside its light)."""
+    from . import gltf_target, targets
     from ..io.files import input_stem
-    target = targets.target_for(name)
+    target = targets.target_for(name, gltf_convention)
     if len(inputs) != 1:
         raise UsageError(f"--target {name} bakes one environment, not {len(inputs)}; run one "
                          "bake per input")
@@ -209,42 +226,97 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                          "(the default) or rgba32f (written as RGB32F)")
     if name == "filament" and cube_format == "rgba32f":
         cube_format = "rgb32f"
+    if name == "gltf" and cube_format is not None:
+        raise UsageError(f"--cube-format {cube_format}: a glTF light's faces are RGBD PNGs; "
+                         "leave --cube-format out")
+    if name == "playcanvas":
+        _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size)
+    if name == "cesium" and cube_format not in (None, "rgba16f", "rgba32f"):
+        raise UsageError(f"--cube-format {cube_format}: Cesium's KTX2 loader reads uncompressed "
+                         "rgba16f (the default) or rgba32f")
     path = os.fspath(inputs[0])
     stem = input_stem(path)
     levels = targets.levels_for(target, size, levels)
     roughness = targets.roughness_for(target, size, levels)
-    names = targets.file_names(target, stem)
-    refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
-    os.makedirs(out_dir, exist_ok=True)
+    if name == "gltf":
+        gltf_target.check_output(out_dir)
+        model = gltf_target.read_model(into)
+        refuse_inputs(gltf_target.output_paths(out_dir, model, levels),
+                      list(inputs) + ([into] if into is not None else []))
+    else:
+        names = targets.file_names(target, stem)
+        refuse_inputs([os.path.join(out_dir, n) for n in names + ["manifest.json"]], inputs)
     env = load_environment(path, sanitize=sanitize, input_space=input_space,
-                           working_space=output_space, rotate=rotate, up=up, mirror=mirror)
+                           working_space=output_space, rotate=rotate, up=up, mirror=mirror,
+                           input_transfer=input_transfer,
+                           working_size=largest_face(size, source_size))
     frame = np.asarray(target.frame, float)
     env.frame = frame @ env.frame
     source = _source_record(path, env)
     c = sh(env, bands=bands, window=window, strength=strength)
     callback = (lambda level, done, total: progress(path, level, done, total)) if progress else None
+    if name == "playcanvas":
+        os.makedirs(out_dir, exist_ok=True)
+        records = targets.write_playcanvas(env, out_dir, stem, samples=samples,
+                                           source_size=source_size, clamp=clamp, progress=callback)
+        manifest = _target_manifest(name, target, levels, frame, rotate, up, mirror,
+                                    output_space, source, path, c, bands, records, roughness)
+        _write_manifest(out_dir, manifest)
+        return manifest
     chain = prefilter(env, size=size, levels=levels, samples=samples, source_size=source_size,
                       clamp=clamp, progress=callback, roughness=roughness)
     irradiance_cube = (irradiance(size=irradiance_size, coefficients=c) if name == "bevy" else None)
     del env
-    records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
-                                         c.irradiance, chain[0],
-                                         cube_format, "zstd" if supercompress is None else supercompress)
+    if name == "gltf":
+        records = [gltf_target.record(out_dir, model, chain, target.convention, into)]
+    else:
+        os.makedirs(out_dir, exist_ok=True)
+        records = targets.write_target_files(target, out_dir, stem, chain, irradiance_cube,
+                                             c.irradiance, chain[0], cube_format,
+                                             "zstd" if supercompress is None else supercompress,
+                                             source=path, window=c.window)
     for record in records:
-        if record["kind"] in ("specular", "babylon_env"):
-            record["roughness_per_level"] = roughness
-            record["alpha_per_level"] = [r * r for r in roughness]
         if record["kind"] == "irradiance":
             record.update(method="sh", bands=bands, window=c.window)
+    manifest = _target_manifest(name, target, levels, frame, rotate, up, mirror, output_space,
+                                source, path, c, bands, records, roughness)
+    if name == "gltf":      # the manifest goes inside the light (gltf_target.py)
+        gltf_target.write(out_dir, model, stem, chain, c.irradiance, target.convention,
+                          json.loads(json.dumps(manifest, default=_json_default)))
+    else:
+        _write_manifest(out_dir, manifest)
+    return manifest
+
+
+def _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size):
+    fixed = [("--size", size != SPECULAR_SIZE), ("--cube-format", cube_format is not None),
+             ("--irradiance-size", irradiance_size != IRRADIANCE_SIZE)]
+    for name, given in fixed:
+        if given:
+            raise UsageError(f"{name} does not go with --target playcanvas: its envAtlas is one "
+                             "512 x 512 RGBP PNG whose rects PlayCanvas's shaders fix")
+    if window != "auto" or strength is not None:
+        raise UsageError("--window/--strength do not go with --target playcanvas: the envAtlas's "
+                         "ambient rect holds exact E/pi, not SH")
+
+
+def _target_manifest(name, target, levels, frame, rotate, up, mirror, output_space, source, path,
+                     c, bands, records, roughness):
+    """The manifest of a target bake (written last, by the caller)."""
+    for record in records:
+        if record["kind"] in ("specular", "babylon_env", "gltf_light", "playcanvas_atlas"):
+            record["roughness_per_level"] = roughness
+            record["alpha_per_level"] = [r * r for r in roughness]
     colour_space = colour.canonical_name(output_space)
     manifest = {
         "envbake": __version__,
-        "target": {"name": name, "frame": frame.tolist(),
+        "target": {"name": name, **({"convention": target.convention} if target.convention else {}),
+                   "frame": frame.tolist(),
                    "frame_meaning": "engine direction = frame @ envbake world direction",
                    "roughness_mapping": target.mapping, "levels": levels},
         "conventions": dict(CONVENTIONS, frame=frames.describe(rotate, up, mirror),
-                            world=f"{name}'s: engine direction = target.frame @ envbake's "
-                                  "(right-handed, +Y up) direction; cube faces as below, in it",
+                            world=target.world or f"{name}'s: engine direction = target.frame @ "
+                                  "envbake's (right-handed, +Y up) direction; cube faces as below, in it",
                             specular=f"level l of {levels}: {target.mapping}; n = v = r; GGX "
                                      "D(h) (r.l) weighted mean of the radiance"),
         "colour_space": colour_space + (" (linear)" if colour_space == colour.DEFAULT else ""),
@@ -254,11 +326,16 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
                      "window": c.window,
                      "coefficients": [{"radiance": c.radiance.tolist(),
                                        "irradiance": c.irradiance.tolist()}],
-                     "note": "in the engine's frame; carried in the engine's files"}] + records,
+                     "note": "in the engine's frame; " + ("not in the engine's files (its ambient "
+                                                          "is a map)" if name == "playcanvas" else
+                                                          "carried in the engine's files")}] + records,
     }
+    return manifest
+
+
+def _write_manifest(out_dir, manifest):
     write_bytes(os.path.join(out_dir, "manifest.json"),
                 (json.dumps(manifest, indent=2, default=_json_default) + "\n").encode())
-    return manifest
 
 
 def _multitap_name(taps, levels, lobe, ext):
@@ -274,3 +351,40 @@ def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def bake_each(inputs, out_dir, jobs=None, done=None, **options):
+    """`bake --each`: every input into its own folder out_dir/<input's stem>/, byte for byte
+    what `bake(input, out_dir/<stem>)` writes, in one process and `jobs` inputs at a time
+    (threads; default the worker-thread count). An input that fails (a bad file, a failed
+    write) does not stop the others. done(input) is
+    called as each one finishes. Returns [(input, folder, error or None)] in the order given."""
+    from concurrent.futures import ThreadPoolExecutor
+    from .. import threads
+    from ..errors import EnvbakeError
+    from ..io.files import input_stem
+    inputs = [os.fspath(p) for p in inputs]
+    folders = [os.path.join(out_dir, input_stem(p)) for p in inputs]
+    seen = {}
+    for path, folder in zip(inputs, folders):
+        if folder in seen:
+            raise UsageError(f"--each: {seen[folder]} and {path} would both bake into {folder}; "
+                             "rename one, or bake them separately")
+        seen[folder] = path
+
+    def one(path, folder):
+        try:
+            bake([path], folder, **options)
+            error = None
+        except (EnvbakeError, OSError) as exc:
+            error = exc
+        if done:
+            done(path)
+        return path, folder, error
+
+    os.makedirs(out_dir, exist_ok=True)
+    jobs = max(1, min(len(inputs), jobs or threads.count()))
+    if jobs == 1:
+        return [one(p, f) for p, f in zip(inputs, folders)]
+    with ThreadPoolExecutor(max_workers=jobs, thread_name_prefix="envbake-each") as pool:
+        return list(pool.map(one, inputs, folders))
