@@ -20,7 +20,7 @@ from envbake.lighting.fastfilter_shaders import HLSL_ENTRY
 from fastfilter_cases import BOUND, SUN, input_path, level_errors, mean_error, transposed
 
 INPUTS = ["sun", "studio", "lobby", "forest"]
-LEVEL0_BOUND = 0.05     # level 0 is one bilinear lookup a texel, not the area average (measured below)
+LEVEL0_BOUND = 0.001    # level 0 is the area average (to_cube), as accurate's (SPEC: within 0.1%)
 
 
 @pytest.fixture(scope="module")
@@ -43,9 +43,9 @@ def test_every_level_is_within_two_percent_of_the_definition(chains, name):
 
 
 @pytest.mark.parametrize("name", ["sun", "studio"])
-def test_level0_is_near_the_area_average(chains, name):
-    """Level 0 is the cheap bilinear resampling the issue asks for; its distance from SPEC's
-    area average is measured (docs/fastfilter.md), and bounded here."""
+def test_level0_is_the_area_average(chains, name):
+    """Level 0 is SPEC's area average, as --method accurate's (main's to_cube computes it
+    faster than one bilinear lookup a texel would)."""
     path, chain = chains[name]
     img = envbake.load_environment(path).pixels.astype(np.float64)
     index = np.random.default_rng(1).choice(6 * 256 * 256, 1000, replace=False)

@@ -577,43 +577,21 @@ def check_chain(size, levels):
                          f"--levels {TABLE_LEVELS}, or --method accurate")
 
 
-def bilinear_cube(source, size):
-    """`source` (a latlong or a 'gl' cube, any frame) on a world-frame 'gl' cube (6, size,
-    size, 3) by one bilinear lookup at each texel's centre, the source first halved by exact
-    2 x 2 means while it has more than 4 texels a cube texel: the cheap resampling the fast
-    filter's CPU twin starts from (an engine's GPU has its probe on a cube already)."""
-    from ..sphere.geometry import cube_directions
-    from ..sphere.resample import BILINEAR, downsample_cube, downsample_latlong, read_source
-    pixels = np.ascontiguousarray(source.pixels, np.float32)
-    lattice = getattr(source, "lattice", "gl")
-    frame = np.eye(3) if getattr(source, "frame", None) is None else np.asarray(source.frame, np.float64)
-    count = 6 * size * size
-    if source.kind == "latlong":
-        while pixels.shape[0] % 2 == 0 and pixels.shape[1] % 2 == 0 and pixels.shape[0] * pixels.shape[1] > 4 * count:
-            pixels = downsample_latlong(pixels)
-    elif lattice == "gl":
-        if pixels.shape[1] == size and np.array_equal(frame, np.eye(3)):
-            return pixels.copy()
-        while pixels.shape[1] % 2 == 0 and 6 * pixels.shape[1] ** 2 > 4 * count:
-            pixels = downsample_cube(pixels)
-    directions = cube_directions(size).reshape(-1, 3) @ frame          # the file's directions
-    out = read_source(source.kind, pixels, lattice, BILINEAR, directions)
-    return np.ascontiguousarray(out, np.float32).reshape(6, size, size, 3)
-
-
 def prefilter_fast(env, size=TABLE_SIZE, levels=None, clamp=None, progress=None, lattice="gl"):
     """`prefilter --method fast`: the chain of `env` (a sphere.environment.Environment) by the
-    runtime probe filter, as the GPU passes compute it. Level 0 is `env` by bilinear_cube,
-    not the area average of --method accurate (docs/fastfilter.md has its distance from it)."""
+    runtime probe filter, as the GPU passes compute it. Level 0 is the area average of `env`
+    (sphere/resample.py's to_cube: exact overlaps, cheaper here than one bilinear lookup a
+    texel), as --method accurate's."""
     from .colour import luminance_weights
     from .specular import clamped_source, default_levels
+    from ..sphere.resample import to_cube
     levels = default_levels(size) if levels is None else levels
     check_chain(size, levels)
     if lattice != "gl":
         raise UsageError("--method fast makes the GPU's cube lattice (DDS, KTX2), not OpenEXR's: "
                          "write .dds or .ktx2, or use --method accurate")
     weights = luminance_weights(env.colour_space)
-    level0 = bilinear_cube(clamped_source(env, clamp, weights), size)
+    level0 = to_cube(clamped_source(env, clamp, weights), size)
     return fast_chain(level0, weights, levels, progress)
 
 
