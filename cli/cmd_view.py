@@ -15,9 +15,12 @@ from .options import environment_options, input_stem, load, output_path, say_wri
 @click.option("--ltc", is_flag=True,
               help="For an environment map, or a bake without LTC tables: fit the tables in "
                    "memory (about 20 s) so that the page shows the area light.")
+@click.option("--gpu-filter", is_flag=True,
+              help="Carry level 0 only and filter the chain on the GPU at load with `envbake "
+                   "fastfilter`'s passes (a 256 face, 6 GGX levels; docs/fastfilter.md).")
 @click.option("--open", "open_", is_flag=True, help="Open the page in the default browser.")
 @environment_options
-def command(source, output, size, ltc, open_, environment):
+def command(source, output, size, ltc, gpu_filter, open_, environment):
     """Write one HTML file (WebGL2, no network, every byte inside) that renders a bake (a
     directory or its manifest.json), or an environment map baked in memory with the
     defaults: spheres with roughness, metalness and exposure sliders, the chain's levels as
@@ -33,7 +36,7 @@ def command(source, output, size, ltc, open_, environment):
     is_bake = os.path.isdir(source) or source.lower().endswith(".json")
     from envbake.lighting.specular import largest_face
     envbake.view(source if is_bake else load(source, environment, working_size=largest_face()),
-                 target, size=size, ltc=ltc)
+                 target, size=size, ltc=ltc, gpu_filter=gpu_filter)
     say_written(output, target)
     if open_:
         import pathlib

@@ -49,11 +49,12 @@ def check(bake, source, **options):
     return check_bake(bake, source, **options)
 
 
-def view(source, path, size=None, ltc=False):
+def view(source, path, size=None, ltc=False, gpu_filter=False):
     """Write the offline WebGL2 viewer page (render/viewer.py) of `source` to `path`: a bake
     folder or its manifest.json, or an environment (an Environment or a file name) baked in
     memory with the defaults. `size` lowers the chain (the file is smaller); ltc=True fits
-    LTC tables (about 20 s) for the area light when the bake has none."""
+    LTC tables (about 20 s) for the area light when the bake has none; gpu_filter=True: the
+    page holds level 0 only and filters the chain at load with `envbake fastfilter`'s passes."""
     from .pipeline.inputs import read_ltc_tables
     from .render.preview import bake_in_memory, load_bake
     from .render.viewer import write_view
@@ -65,5 +66,5 @@ def view(source, path, size=None, ltc=False):
         data = bake_in_memory(env)
     tables = (read_ltc_tables(data.ltc_files[0]) if data.ltc_files else
               ltc_tables(64) if ltc else None)
-    write_view(path, data, tables, size)
+    write_view(path, data, tables, size, gpu_filter)
 

@@ -569,12 +569,12 @@ def fast_chain(level0, weights, levels=TABLE_LEVELS, progress=None, tables=None)
     return chain
 
 
-def check_chain(size, levels):
+def check_chain(size, levels, what="--method fast", other="--method accurate"):
     """UsageError unless the shipped tables cover a (size, levels) chain."""
     if (size, levels) != (TABLE_SIZE, TABLE_LEVELS):
-        raise UsageError(f"--method fast has taps for a {TABLE_SIZE} face and {TABLE_LEVELS} levels, "
+        raise UsageError(f"{what} has taps for a {TABLE_SIZE} face and {TABLE_LEVELS} levels, "
                          f"not --size {size} --levels {levels}: use --size {TABLE_SIZE} "
-                         f"--levels {TABLE_LEVELS}, or --method accurate")
+                         f"--levels {TABLE_LEVELS}, or {other}")
 
 
 def prefilter_fast(env, size=TABLE_SIZE, levels=None, clamp=None, progress=None, lattice="gl"):

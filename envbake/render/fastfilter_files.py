@@ -48,9 +48,7 @@ def engine_files(language, colour_space=None):
     if language == "js":
         return {"fastfilter.js": js_module(data, taps).encode()}
     if language == "json":
-        data["shaders"] = glsl_sources("glsl")
-        data["taps"] = base64.b64encode(taps).decode("ascii")
-        return {"fastfilter.json": to_json(data)}
+        return {"fastfilter.json": to_json(gpu_filter_data(colour_space))}
     files = {TAPS_FILE: taps}
     data["taps"] = TAPS_FILE
     if language == "hlsl":
@@ -60,6 +58,15 @@ def engine_files(language, colour_space=None):
         files.update({name: source.encode() for name, source in glsl_files(language).items()})
     files["fastfilter.json"] = to_json(data)
     return files
+
+
+def gpu_filter_data(colour_space=None):
+    """What fastfilter.js's EnvbakeFastFilter takes, JSON-ready: description() with the GLSL
+    ES passes and the tap words (base64 of little-endian uint32)."""
+    tables = fastfilter.load_tables()
+    words = np.ascontiguousarray(fastfilter.table_texture(tables)[0], "<u4")
+    return dict(description(tables, colour_space), shaders=glsl_sources("glsl"),
+                taps=base64.b64encode(words.tobytes()).decode("ascii"))
 
 
 def glsl_sources(language):

@@ -61,12 +61,43 @@
     const texels = halves(bake.chain.data);
     let offset = 0;
     bake.chain.sizes.forEach((n, level) => {
+      if (offset >= texels.length) return;        // --gpu-filter: the page holds level 0 only
       for (let face = 0; face < 6; ++face) {
         gl.texImage2D(gl.TEXTURE_CUBE_MAP_POSITIVE_X + face, level, gl.RGB16F, n, n, 0, gl.RGB,
                       gl.HALF_FLOAT, texels.subarray(offset, offset + 3 * n * n));
         offset += 3 * n * n;
       }
     });
+    if (bake.gpuFilter) {
+      // envbake fastfilter's passes (EnvbakeFastFilter, above) make levels 1.. from level 0
+      const started = performance.now();
+      const n0 = bake.chain.sizes[0];
+      const level0 = gl.createTexture();
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, level0);
+      gl.texStorage3D(gl.TEXTURE_2D_ARRAY, 1, gl.RGB16F, n0, n0, 6);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+      gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+      gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, 0, n0, n0, 6, gl.RGB, gl.HALF_FLOAT,
+                       texels.subarray(0, 18 * n0 * n0));
+      const words = atob(bake.gpuFilter.taps);
+      const bytes = new Uint8Array(words.length);
+      for (let i = 0; i < words.length; ++i) bytes[i] = words.charCodeAt(i);
+      const filter = new EnvbakeFastFilter(gl, { ...bake.gpuFilter, taps: new Uint32Array(bytes.buffer) });
+      const filtered = filter.run(level0);
+      gl.bindTexture(gl.TEXTURE_CUBE_MAP, cube);
+      for (let level = 1; level < levels; ++level) {
+        const n = bake.chain.sizes[level];
+        const rgba = filter.read(filtered[level], n);
+        for (let face = 0; face < 6; ++face) {
+          const rgb = new Float32Array(3 * n * n);
+          for (let t = 0; t < n * n; ++t)
+            for (let c = 0; c < 3; ++c) rgb[3 * t + c] = rgba[4 * (face * n * n + t) + c];
+          gl.texImage2D(gl.TEXTURE_CUBE_MAP_POSITIVE_X + face, level, gl.RGB16F, n, n, 0, gl.RGB,
+                        gl.FLOAT, rgb);
+        }
+      }
+      viewer.gpuFilterMilliseconds = performance.now() - started;
+    }
     gl.texParameteri(gl.TEXTURE_CUBE_MAP, gl.TEXTURE_BASE_LEVEL, 0);
     gl.texParameteri(gl.TEXTURE_CUBE_MAP, gl.TEXTURE_MAX_LEVEL, levels - 1);
     setFilter(gl.TEXTURE_CUBE_MAP, gl.LINEAR_MIPMAP_LINEAR);   // WebGL2 filters cubes seamlessly

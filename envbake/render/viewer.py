@@ -83,18 +83,27 @@ def _caption(bake):
     return title, lines
 
 
-def view_html(bake, ltc=None, size=None, target="the page"):
+def view_html(bake, ltc=None, size=None, target="the page", gpu_filter=False):
     """The page (str) of a preview.BakeData, with the LTC tables (t1, t2) when given; `size`
-    lowers the chain (see reduced_chain); `target` names the page in warnings."""
+    lowers the chain (see reduced_chain); `target` names the page in warnings. gpu_filter:
+    the page holds level 0 only and makes the others at load with `envbake fastfilter`'s
+    WebGL2 passes (a GGX chain of the fast filter's size and levels)."""
     chain = reduced_chain(bake.specular, size)
     levels = [np.ascontiguousarray(lv[..., :3], np.float32) for lv in chain]
+    sizes = [int(lv.shape[1]) for lv in levels]
+    if gpu_filter:
+        from ..lighting.fastfilter import check_chain
+        if bake.exponents is not None:
+            raise UsageError("--gpu-filter makes GGX levels; this bake holds Phong lobes")
+        check_chain(sizes[0], len(levels), "--gpu-filter", "a page without it")
+        levels = levels[:1]
     lut = np.ascontiguousarray(bake.lut[..., :2], np.float32)
     title, lines = _caption(bake)
     shaders = irradiance_function(bake.irradiance_sh.tolist(), "glsl") + "\n" + specular_function("glsl")
     payload = {
         "title": title,
         "caption": lines,
-        "chain": {"sizes": [int(lv.shape[1]) for lv in levels],
+        "chain": {"sizes": sizes,
                   "data": _half_base64(np.concatenate([lv.ravel() for lv in levels]), target)},
         "lut": {"size": [int(lut.shape[1]), int(lut.shape[0])], "data": _half_base64(lut, target)},
         "columns": [float(r) for r in np.linspace(0.0, 1.0, 6)],
@@ -102,7 +111,7 @@ def view_html(bake, ltc=None, size=None, target="the page"):
         "fovDegrees": FOV_DEGREES,
         "shaders": shaders,
     }
-    if bake.exponents is None and len(levels) == LEVELS:
+    if bake.exponents is None and len(sizes) == LEVELS:
         taps = taps_texture(load_table(4)[0])
         payload["taps"] = {"size": [int(taps.shape[1]), int(taps.shape[0])], "data": _half_base64(taps, target)}
     if ltc is not None:
@@ -111,8 +120,12 @@ def view_html(bake, ltc=None, size=None, target="the page"):
                           "data": [_half_base64(t1, target), _half_base64(t2, target)]}
         payload["shaders"] += "\n" + ltc_functions("glsl", int(t1.shape[0]))
         payload["areaLights"] = _area_lights(target)
-    page = resources.files(__package__).joinpath("viewer.html").read_text("utf-8")
     script = resources.files(__package__).joinpath("viewer.js").read_text("utf-8")
+    if gpu_filter:
+        from .fastfilter_files import gpu_filter_data
+        payload["gpuFilter"] = gpu_filter_data()
+        script = resources.files(__package__).joinpath("fastfilter.js").read_text("utf-8") + "\n" + script
+    page = resources.files(__package__).joinpath("viewer.html").read_text("utf-8")
     # JSON inside <script>: no "<" at all, so nothing in it can close or comment the element
     data = json.dumps(payload, separators=(",", ":")).replace("<", "\\u003c")
     parts = {"title": html.escape(title), "data": data, "script": script}
@@ -130,6 +143,6 @@ def _area_lights(target):
                         "data": _half_base64(np.concatenate([lv.ravel() for lv in chain]), target)}}
 
 
-def write_view(target, bake, ltc=None, size=None):
+def write_view(target, bake, ltc=None, size=None, gpu_filter=False):
     """Write the page for `bake` to `target` (a temporary file, then renamed)."""
-    write_bytes(target, view_html(bake, ltc, size, target).encode("utf-8"))
+    write_bytes(target, view_html(bake, ltc, size, target, gpu_filter).encode("utf-8"))
