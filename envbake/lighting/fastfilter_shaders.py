@@ -261,6 +261,20 @@ vec3 ebCellDirection(uvec4 c)
     return normalize(d);
 }
 
+// Texel (i, j) of face `face` of the residual R_0 = L - phi H (phi of its hot cell).
+vec3 ebResidualTexel(int face, int i, int j)
+{
+    vec3 L = EB_LOAD_SOURCE(i, j, face);
+    float threshold = EB_LOAD_THRESHOLD();
+    int m = ebSourceSize / ebCells;
+    float spread2;
+    float phi = ebCellPhi(EB_LOAD_REDUCE_A(i / m, j / m, face), EB_LOAD_REDUCE_B(i / m, j / m, face),
+                          ebSpread, spread2);
+    float Y = dot(L, ebLuminance);
+    float excess = Y > threshold ? 1.0 - threshold / Y : 0.0;
+    return L - phi * excess * L;
+}
+
 // GGX's D(h)(r.l)+ / norm at mu = r.d with the spread's second-order term s^2/4 Lap K.
 float ebHotKernel(float mu, float alpha, float spread2, float norm)
 {
@@ -338,7 +352,7 @@ EB_OUT1 vec4 ebSecond;
 void main()
 {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    float threshold = ebMode == 2 ? texelFetch(ebThresholdTexel, ivec2(0, 0), 0).x : 0.0;
+    float threshold = ebMode == 2 ? EB_LOAD_THRESHOLD() : 0.0;
     ebReduce(ebFace, p.x, p.y, ebBlock, ebMode, ebSourceSize, threshold, ebLuminance, ebFirst, ebSecond);
 }
 """,
@@ -366,19 +380,7 @@ void main()
 """,
     "residual": """
 EB_OUT vec4 ebColor;
-void main()
-{
-    ivec2 p = ivec2(gl_FragCoord.xy);
-    vec3 L = EB_LOAD_SOURCE(p.x, p.y, ebFace);
-    float threshold = texelFetch(ebThresholdTexel, ivec2(0, 0), 0).x;
-    int m = ebSourceSize / ebCells;
-    float spread2;
-    float phi = ebCellPhi(EB_LOAD_REDUCE_A(p.x / m, p.y / m, ebFace), EB_LOAD_REDUCE_B(p.x / m, p.y / m, ebFace),
-                          ebSpread, spread2);
-    float Y = dot(L, ebLuminance);
-    float excess = Y > threshold ? 1.0 - threshold / Y : 0.0;
-    ebColor = vec4(L - phi * excess * L, 1.0);
-}
+void main() { ivec2 p = ivec2(gl_FragCoord.xy); ebColor = vec4(ebResidualTexel(ebFace, p.x, p.y), 1.0); }
 """,
     "filter": """
 EB_OUT vec4 ebColor;
@@ -420,6 +422,7 @@ uniform int ebHotCount;
 #define EB_LOAD_ATLAS(i, j, f) texelFetch(ebAtlas, ivec3(i, j, f), 0).rgb
 #define EB_LOAD_TAPS(i, j) texelFetch(ebTaps, ivec2(i, j), 0)
 #define EB_LOAD_HOT(c) texelFetch(ebHot, ivec2(c, 0), 0)
+#define EB_LOAD_THRESHOLD() texelFetch(ebThresholdTexel, ivec2(0, 0), 0).x
 float ebHalfLow(uint bits) { return unpackHalf2x16(bits).x; }
 float ebHalfHigh(uint bits) { return unpackHalf2x16(bits).y; }
 uint ebPackHalf2(float a, float b) { return packHalf2x16(vec2(a, b)); }
@@ -442,6 +445,7 @@ HLSL_PRELUDE = """
 #define EB_LOAD_ATLAS(i, j, f) ebAtlas.Load(int4(i, j, f, 0)).rgb
 #define EB_LOAD_TAPS(i, j) ebTaps.Load(int3(i, j, 0))
 #define EB_LOAD_HOT(c) ebHot.Load(int3(c, 0, 0))
+#define EB_LOAD_THRESHOLD() ebThresholdTexel.Load(int3(0, 0, 0)).x
 float ebHalfLow(uint bits) { return f16tof32(bits & 65535u); }
 float ebHalfHigh(uint bits) { return f16tof32(bits >> 16); }
 uint ebPackHalf2(float a, float b) { return f32tof16(a) | (f32tof16(b) << 16); }
@@ -477,7 +481,7 @@ struct EnvbakeReduceOut { float4 first : SV_Target0; float4 second : SV_Target1;
 EnvbakeReduceOut envbakeFastReduce(float4 position : SV_Position)
 {
     int2 p = int2(position.xy);
-    float threshold = ebMode == 2 ? ebThresholdTexel.Load(int3(0, 0, 0)).x : 0.0;
+    float threshold = ebMode == 2 ? EB_LOAD_THRESHOLD() : 0.0;
     EnvbakeReduceOut o;
     ebReduce(ebFace, p.x, p.y, ebBlock, ebMode, ebSourceSize, threshold, ebLuminance, o.first, o.second);
     return o;
@@ -507,15 +511,7 @@ uint4 envbakeFastPack(float4 position : SV_Position) : SV_Target
 float4 envbakeFastResidual(float4 position : SV_Position) : SV_Target
 {
     int2 p = int2(position.xy);
-    float3 L = EB_LOAD_SOURCE(p.x, p.y, ebFace);
-    float threshold = ebThresholdTexel.Load(int3(0, 0, 0)).x;
-    int m = ebSourceSize / ebCells;
-    float spread2;
-    float phi = ebCellPhi(EB_LOAD_REDUCE_A(p.x / m, p.y / m, ebFace), EB_LOAD_REDUCE_B(p.x / m, p.y / m, ebFace),
-                          ebSpread, spread2);
-    float Y = dot(L, ebLuminance);
-    float excess = Y > threshold ? 1.0 - threshold / Y : 0.0;
-    return float4(L - phi * excess * L, 1.0);
+    return float4(ebResidualTexel(ebFace, p.x, p.y), 1.0);
 }
 """,
     "filter": """
