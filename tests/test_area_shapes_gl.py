@@ -205,8 +205,9 @@ def test_shape_glsl_in_the_driver_matches_the_library(gl, ltc64, chain_file):
         spec_tol = (0.02, 5e-4) if kind == "textured" else (0.01, 2e-4)
         np.testing.assert_allclose(got[sel, :3], want[sel, :3], rtol=spec_tol[0], atol=spec_tol[1],
                                    err_msg=f"{kind}: LTC specular")
-        # float32: a thin tube's rectangle has long edges that nearly cancel
-        irr_tol = {"textured": (0.02, 5e-4), "tube": (0.02, 5e-6)}.get(kind, (2e-3, 1e-6))
+        # float32: a thin tube's rectangle (across the horizon) has long edges that nearly
+        # cancel: up to 3.2e-5 absolute on Mesa's llvmpipe (2 of 48 cases), as the specular's 2e-4
+        irr_tol = {"textured": (0.02, 5e-4), "tube": (0.02, 5e-5)}.get(kind, (2e-3, 1e-6))
         np.testing.assert_allclose(got[sel, 3:], want[sel, 3:], rtol=irr_tol[0], atol=irr_tol[1],
                                    err_msg=f"{kind}: Lambert")
         significant = 1e-4 if kind == "tube" else 1e-3

@@ -58,6 +58,8 @@ def check(rows, folder):
     record, _, fitted, _ = _stored(folder, 4)
     lut = None
     worst_ratio = 0.0
+    margin = 1 - record["validation"]["patch_margin"]
+    same_side = True
     for j, i in _nodes_to_remeasure(record):
         index = record["validation"]["environment"][j][i]
         cells = [(y, x) for y in (j - 1, j) for x in (i - 1, i) if 0 <= y < multitap.GRID - 1 and 0 <= x < multitap.GRID - 1]
@@ -68,7 +70,13 @@ def check(rows, folder):
         want = record["validation"]["worst"][j][i]
         print(f"K = 4, node (roughness row {j}, n.v column {i}) on {case.name}: ratio {got:.6f}, stored {want:.6f}")
         worst_ratio = max(worst_ratio, abs(got - want))
-    return 0 if worst_fit <= 1e-5 and worst_ratio <= 1e-5 else 1
+        same_side &= (got < margin) == (want < margin)
+    # the ratios are measured through bakes of the validation environments, so a change in
+    # the baker (level 0's exact area averages moved them by 2.4e-4) moves them a little:
+    # the decisions must stay on their side of the margin, the ratios within 1e-3
+    print(f"largest ratio difference {worst_ratio:.3g}; decisions "
+          f"{'unchanged' if same_side else 'CHANGED'} (margin {margin:g})")
+    return 0 if worst_fit <= 1e-5 and worst_ratio <= 1e-3 and same_side else 1
 
 
 def main():
