@@ -148,6 +148,12 @@ def api_kernels(folder):
     chain = envbake.light_texture(np.ones((4, 4, 3), np.float32))
     envbake.ltc_textured_shade(tables, chain, n, v, 0.5, quad)
     envbake.textured_irradiance(chain, n, quad)
+    # the PlayCanvas target's prefilter at given directions (bake --target playcanvas is slow)
+    from envbake.lighting.specular import prefilter_directions
+    from envbake.pipeline.inputs import load_environment
+    env = load_environment(os.path.join(folder, "ll.exr"))
+    many = np.tile([[0.0, 1.0, 0.0]], (6600, 1))       # enough for the sampled (narrow) path
+    prefilter_directions(env, [(many, 0.1)], size=8, source_size=128)
 
 
 def _run(argv):

@@ -24,7 +24,7 @@ NOT_IN_COMMANDS = {
     "bspline.border_taps", "bspline.mask_weights", "bspline._pad", "bspline._downsample",
     "bspline._scatter_down",
     "sampling.ggx_half_vector_pdf", "sampling.invert_ggx_half_vector", "resample.sample_latlong",
-    "ltc.ltc_sample",
+    "ltc.ltc_sample", "resample.sample_cube", "geometry.direction_to_latlong",
 }
 SKY = os.path.join(REPO, "data_synthetic", "sky_sun.hdr")
 

@@ -115,15 +115,6 @@ def exr_face_direction(face, u, v):
 
 
 @njit(**NJIT)
-def direction_to_exr_face(x, y, z):
-    """(face, u, v) of a direction on OpenEXR's faces (CubeMap::faceAndPixelPosition)."""
-    face, sc, tc = direction_to_face(x, y, z)
-    if face == 2 or face == 3:
-        return face, sc, -tc
-    return face, -sc, tc
-
-
-@njit(**NJIT)
 def lattice_position(lattice, i, n):
     """Face coordinate of texel i of n: the centre 2(i + .5)/n - 1 ('gl') or OpenEXR's
     2i/(n-1) - 1 ('exr', 0 for n = 1)."""
@@ -137,37 +128,6 @@ def texel_direction(lattice, face, i, j, n):
     """Unit direction of texel (column i, row j) of face `face` of an n x n cube."""
     a = lattice_position(lattice, i, n)
     b = lattice_position(lattice, j, n)
-    if lattice == GL:
-        return face_direction(face, a, b)
-    return exr_face_direction(face, a, b)
-
-
-@njit(**NJIT)
-def direction_to_texel(lattice, x, y, z, n):
-    """(face, fx, fy): the continuous texel coordinates of a direction, texel (i, j) at
-    (fx, fy) = (i, j); within [-0.5, n - 0.5] ('gl') or [0, n - 1] ('exr')."""
-    if lattice == GL:
-        face, a, b = direction_to_face(x, y, z)
-        return face, (a + 1.0) * 0.5 * n - 0.5, (b + 1.0) * 0.5 * n - 0.5
-    face, a, b = direction_to_exr_face(x, y, z)
-    return face, (a + 1.0) * 0.5 * (n - 1), (b + 1.0) * 0.5 * (n - 1)
-
-
-@njit(**NJIT)
-def texel_cell(lattice, i, n):
-    """The interval [lo, hi] of face coordinates texel i of n stands for."""
-    if lattice == GL:
-        return 2.0 * i / n - 1.0, 2.0 * (i + 1) / n - 1.0
-    if n == 1:
-        return -1.0, 1.0
-    c = 2.0 * i / (n - 1) - 1.0
-    h = 1.0 / (n - 1)
-    return max(-1.0, c - h), min(1.0, c + h)
-
-
-@njit(**NJIT)
-def cell_direction(lattice, face, a, b):
-    """Unit direction of face coordinates (a, b) in a lattice's face frame."""
     if lattice == GL:
         return face_direction(face, a, b)
     return exr_face_direction(face, a, b)
@@ -322,7 +282,8 @@ def cube_solid_angles(n, lattice="gl"):
 
 
 def directions_to_texel(d, n, lattice="gl"):
-    """Vectorised direction_to_texel for an (..., 3) array: (face, fx, fy)."""
+    """(face, fx, fy) of directions (..., 3): continuous texel coordinates, texel (i, j) at
+    (fx, fy) = (i, j); within [-0.5, n - 0.5] ('gl') or [0, n - 1] ('exr')."""
     face, sc, tc = directions_to_face(d)
     if lattice == "gl":
         return face, (sc + 1) * 0.5 * n - 0.5, (tc + 1) * 0.5 * n - 0.5
