@@ -30,9 +30,10 @@ from functools import lru_cache
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from ..config import NJIT, NJIT_PARALLEL
+from ..config import NJIT
+from ..threads import for_rows
 from . import overlap
 from .geometry import (EXR_BASIS, FACE_BASIS, direction_to_face, direction_to_latlong,
                        directions_to_latlong, directions_to_texel, face_direction,
@@ -143,12 +144,12 @@ def _sample_face_clamped(faces, face, sc, tc):
     return out
 
 
-@njit(**NJIT_PARALLEL)
-def _pad_into(faces, out, offset):
-    """Write faces (6, n, n, 3) with a one-texel border taken from the neighbouring faces."""
+@njit(**NJIT)
+def _pad_rows(row0, row1, faces, out, offset):
+    """Rows row0 .. row1 - 1 (of 6 (n + 2), face by face) of _pad_into."""
     n = faces.shape[1]
     p = n + 2
-    for fy in prange(6 * p):
+    for fy in range(row0, row1):
         face = fy // p
         j = fy % p - 1
         for i in range(-1, n + 1):
@@ -168,14 +169,18 @@ def _pad_into(faces, out, offset):
                     out[base + c] = v[c]
 
 
-@njit(**NJIT_PARALLEL)
-def downsample_cube(faces):
-    """Halve a cube (6, n, n, 3), each output texel the exact-solid-angle-weighted mean of its
-    2x2 texels: energy is kept exactly."""
+def _pad_into(faces, out, offset):
+    """Write faces (6, n, n, 3) with a one-texel border taken from the neighbouring faces
+    into out (flat) from `offset`."""
+    for_rows(_pad_rows, 6 * (faces.shape[1] + 2), faces, out, offset)
+
+
+@njit(**NJIT)
+def _downsample_cube_rows(row0, row1, faces, out):
+    """Rows row0 .. row1 - 1 (of 6 (n/2), face by face) of downsample_cube into out."""
     n = faces.shape[1]
     m = n // 2
-    out = np.empty((6, m, m, 3), np.float32)
-    for fj in prange(6 * m):
+    for fj in range(row0, row1):
         face = fj // m
         j = fj % m
         for i in range(m):
@@ -195,17 +200,24 @@ def downsample_cube(faces):
             out[face, j, i, 0] = acc0 / wsum
             out[face, j, i, 1] = acc1 / wsum
             out[face, j, i, 2] = acc2 / wsum
+
+
+def downsample_cube(faces):
+    """Halve a cube (6, n, n, 3), each output texel the exact-solid-angle-weighted mean of its
+    2x2 texels: energy is kept exactly."""
+    m = faces.shape[1] // 2
+    out = np.empty((6, m, m, 3), np.float32)
+    for_rows(_downsample_cube_rows, 6 * m, faces, out)
     return out
 
 
-@njit(**NJIT_PARALLEL)
-def _downsample_latlong_rows(img, row0, height):
-    """downsample_latlong of rows row0 .. row0 + len(img) of a latlong `height` rows tall
-    (row0 even): each output row depends on its two rows alone, so a strip of a file halves
-    to the same bits as the whole image does."""
-    h, w = img.shape[0] // 2, img.shape[1] // 2
-    out = np.empty((h, w, 3), np.float32)
-    for j in prange(h):
+@njit(**NJIT)
+def _downsample_latlong_rows(j0, j1, img, row0, height, out):
+    """Output rows j0 .. j1 - 1 of downsample_latlong of rows row0 .. row0 + len(img) of a
+    latlong `height` rows tall (row0 even): each output row depends on its two rows alone, so
+    a strip of a file halves to the same bits as the whole image does."""
+    w = img.shape[1] // 2
+    for j in range(j0, j1):
         # row solid angles are proportional to cos(theta0) - cos(theta1)
         g = row0 + 2 * j
         wa = math.cos(math.pi * g / height) - math.cos(math.pi * (g + 1) / height)
@@ -215,14 +227,16 @@ def _downsample_latlong_rows(img, row0, height):
                 out[j, i, c] = (wa * (img[2 * j, 2 * i, c] + img[2 * j, 2 * i + 1, c])
                                 + wb * (img[2 * j + 1, 2 * i, c] + img[2 * j + 1, 2 * i + 1, c])
                                 ) / (2.0 * (wa + wb))
-    return out
 
 
 def downsample_latlong(img, row0=0, height=None):
     """Halve a latlong (H, W, 3): each output texel the solid-angle-weighted mean of its 2x2
     (energy kept exactly). For a strip of rows, row0 and height say where it lies."""
     img = np.ascontiguousarray(img, np.float32)
-    return _downsample_latlong_rows(img, row0, img.shape[0] if height is None else height)
+    out = np.empty((img.shape[0] // 2, img.shape[1] // 2, 3), np.float32)
+    for_rows(_downsample_latlong_rows, out.shape[0], img, row0,
+             img.shape[0] if height is None else height, out)
+    return out
 
 
 def pad_pyramid(levels):
