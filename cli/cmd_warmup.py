@@ -53,10 +53,6 @@ JOBS = {
     "methods": (("preview",), ["preview", "{dir}/ll.exr", "--compare-methods", "-o",
                                "{dir}/methods.png", "--width", "96"]),
     "api": (("area",), "api_kernels"),     # the Python API's own (api_kernels below)
-    "light_texture": ((), ["light-texture", "{dir}/ll.exr", "-o", "{dir}/light.dds"]),
-    **{f"area_{shape}": (("area",), ["preview", "{dir}/tables.dds", "--area-light", "--light", shape,
-                                     "-o", f"{{dir}}/area_{shape}.png", "--width", "32"])
-       for shape in ("textured", "disk", "sphere", "tube")},
 }
 
 
@@ -152,6 +148,12 @@ def api_kernels(folder):
     chain = envbake.light_texture(np.ones((4, 4, 3), np.float32))
     envbake.ltc_textured_shade(tables, chain, n, v, 0.5, quad)
     envbake.textured_irradiance(chain, n, quad)
+    # the PlayCanvas target's prefilter at given directions (bake --target playcanvas is slow)
+    from envbake.lighting.specular import prefilter_directions
+    from envbake.pipeline.inputs import load_environment
+    env = load_environment(os.path.join(folder, "ll.exr"))
+    many = np.tile([[0.0, 1.0, 0.0]], (6600, 1))       # enough for the sampled (narrow) path
+    prefilter_directions(env, [(many, 0.1)], size=8, source_size=128)
 
 
 def _run(argv):
