@@ -48,6 +48,7 @@ JOBS = {
     "latlong": (("cube_exr",), ["convert", "{dir}/cube.dds", "-o", "{dir}/ll2.exr", "--layout",
                                 "latlong"]),
     "view": (("preview",), ["view", "{dir}/bake", "-o", "{dir}/view.html", "--size", "16"]),
+    "fast": (("bake",), ["prefilter", "{dir}/ll.exr", "-o", "{dir}/fast.dds", "--method", "fast"]),
     "info": (("bake",), ["info", "{dir}/bake/specular.dds", "{dir}/cube.exr"]),
     "area": ((), ["preview", "{dir}/tables.dds", "-o", "{dir}/area.png", "--width", "96"]),
     "methods": (("preview",), ["preview", "{dir}/ll.exr", "--compare-methods", "-o",

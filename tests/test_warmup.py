@@ -15,13 +15,12 @@ import pytest
 from conftest import REPO
 
 # Kernels no command and no API function calls: tests' and tools/' own (tools/fit_multitap.py
-# fits the multi-tap tables), and the B-spline pyramid, which no command uses yet. A kernel
-# here that warmup does compile fails the test: take it out.
+# fits the multi-tap tables), and the B-spline pyramid's transpose (impulse responses, for
+# tests). A kernel here that warmup does compile fails the test: take it out.
 NOT_IN_COMMANDS = {
     "multitap._level_kernel", "multitap.tap_kernel", "multitap.spike_mass", "multitap._hammersley",
     "multitap._solve", "multitap._constrained_least_squares", "multitap._weights_and_error",
     "multitap._nelder_mead",
-    "bspline.border_taps", "bspline.mask_weights", "bspline._pad", "bspline._downsample",
     "bspline._scatter_down",
     "sampling.ggx_half_vector_pdf", "sampling.invert_ggx_half_vector", "resample.sample_latlong",
     "ltc.ltc_sample", "resample.sample_cube", "geometry.direction_to_latlong",
@@ -88,6 +87,7 @@ def test_commands_after_warmup_compile_nothing(warm):
             ["--threads", "1", "sh", SKY, "-o", os.path.join(out, "sh.json")],
             ["irradiance", SKY, "-o", os.path.join(out, "irradiance.ktx2")],
             ["prefilter", SKY, "-o", os.path.join(out, "specular.exr"), "--size", "64"],
+            ["prefilter", SKY, "-o", os.path.join(out, "fast.dds"), "--method", "fast"],
             ["lut", "-o", os.path.join(out, "lut.dds")],
             ["convert", SKY, "-o", os.path.join(out, "cube.dds"), "--layout", "cube", "--size", "64"],
             ["bake", os.path.join(out, "cube.dds"), "-o", os.path.join(out, "bake_cube"),
