@@ -51,7 +51,7 @@ from numba import njit
 
 from ..config import NJIT
 from ..errors import ShapeError
-from .polygon import shading_frame, table_lookup
+from .polygon import ltc_inputs, shading_frame
 
 FLAT = 1e-12      # |c . (u x v)| below FLAT |c| |u| |v|: the eye is in the ellipse's plane
 
@@ -190,12 +190,7 @@ def _clipped_cone(L1, L2, n1, n2, n3):
 def ltc_basis(t1_table, t2_table, n, v, roughness):
     """(the 3 x 3 map from world vectors to the LTC's space, M^-1 times the shading frame;
     t2.x; t2.y) for normal n and view v (unit), as polygon.ltc_terms sets them up."""
-    NoV = min(max(n[0] * v[0] + n[1] * v[1] + n[2] * v[2], 0.0), 1.0)
-    t1 = np.empty(4)
-    t2 = np.empty(4)
-    table_lookup(t1_table, roughness, NoV, t1)
-    table_lookup(t2_table, roughness, NoV, t2)
-    f = shading_frame(n[0], n[1], n[2], v[0], v[1], v[2])
+    t1, t2, f = ltc_inputs(t1_table, t2_table, n, v, roughness)
     out = np.empty((3, 3))
     for c in range(3):
         # M^-1 = [[x, 0, z], [0, 1, 0], [y, 0, w]]

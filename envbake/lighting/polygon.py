@@ -118,15 +118,22 @@ def table_lookup(table, roughness, NoV, out):
 
 
 @njit(**NJIT)
-def ltc_terms(t1_table, t2_table, n, v, p, roughness, verts):
-    """(LTC form factor, t2.x, t2.y) of the polygon `verts` (K, 3) at position p, normal n,
-    view v (unit vectors)."""
+def ltc_inputs(t1_table, t2_table, n, v, roughness):
+    """(t1, t2, f): the two tables' texels at (roughness, n.v) and the shading frame's rows
+    for normal n and view v (unit vectors)."""
     NoV = min(max(n[0] * v[0] + n[1] * v[1] + n[2] * v[2], 0.0), 1.0)
     t1 = np.empty(4)
     t2 = np.empty(4)
     table_lookup(t1_table, roughness, NoV, t1)
     table_lookup(t2_table, roughness, NoV, t2)
-    f = shading_frame(n[0], n[1], n[2], v[0], v[1], v[2])
+    return t1, t2, shading_frame(n[0], n[1], n[2], v[0], v[1], v[2])
+
+
+@njit(**NJIT)
+def ltc_terms(t1_table, t2_table, n, v, p, roughness, verts):
+    """(LTC form factor, t2.x, t2.y) of the polygon `verts` (K, 3) at position p, normal n,
+    view v (unit vectors)."""
+    t1, t2, f = ltc_inputs(t1_table, t2_table, n, v, roughness)
     count = verts.shape[0]
     local = np.empty((count, 3))
     for i in range(count):
