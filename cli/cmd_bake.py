@@ -5,8 +5,8 @@ import click
 
 from .cmd_prefilter import prefilter_options
 from .cmd_sh import bands_option, strength_option, window_option
-from .options import (CUBE_FORMATS, bc6h_quality_option, dds_header_option, environment_options,
-                      input_stem, say_written, size_option)
+from .options import (CUBE_FORMATS, dds_header_option, deprecated, environment_options,
+                      format_options, input_stem, say_written, size_option)
 from .progress import level_progress
 
 
@@ -16,13 +16,11 @@ from .progress import level_progress
               help="Output directory (made if missing); with --target gltf the .glb or .gltf "
                    "file. Default: <IN's name>/ (gltf: <IN's name>.glb) in the current "
                    "directory.")
-@click.option("--format", "container", type=click.Choice(["dds", "ktx2", "exr"]), default="dds",
-              show_default=True, help="Container of the cube maps and the LUT.")
+@format_options(CUBE_FORMATS, None, bc6h=True,
+                container_help="Container of the cube maps and the LUT (default dds).")
+@click.option("--cube-format", "old_cube_format", type=click.Choice(CUBE_FORMATS), default=None,
+              hidden=True, help="Deprecated: --pixel-format.")
 @prefilter_options
-@click.option("--cube-format", type=click.Choice(CUBE_FORMATS), default=None,
-              help="Pixel format of the cube maps (bc6h: DDS and KTX2; EXR: rgba16f = half, "
-                   "rgba32f = float). Default: rgba16f, or the --target's own.")
-@bc6h_quality_option
 @size_option(32, "Face size of the irradiance map.", name="--irradiance-size")
 @click.option("--irradiance-method", type=click.Choice(["sh", "exact"]), default="sh",
               show_default=True, help="Irradiance from SH, or by direct cosine convolution.")
@@ -31,8 +29,10 @@ from .progress import level_progress
 @strength_option
 @click.option("--lut-size", type=click.IntRange(1, 4096), default=128, show_default=True)
 @click.option("--lut-samples", type=click.IntRange(1, 1 << 20), default=None)
-@click.option("--lut-format", type=click.Choice(["rg16f", "rg32f"]), default="rg16f",
-              show_default=True, help="DDS pixel format of the LUT.")
+@click.option("--lut-pixel-format", "lut_format", type=click.Choice(["rg16f", "rg32f"]), default=None,
+              help="Pixel format of the LUT (default rg16f).")
+@click.option("--lut-format", "old_lut_format", type=click.Choice(["rg16f", "rg32f"]), default=None,
+              hidden=True, help="Deprecated: --lut-pixel-format.")
 @click.option("--multiscatter", is_flag=True, help="LUT for multiple-scattering compensation.")
 @click.option("--cloth", is_flag=True, help="Add the Charlie sheen term to the LUT.")
 @click.option("--ltc", is_flag=True, help="Add the LTC tables for polygonal lights (ltc_1, ltc_2).")
@@ -55,7 +55,7 @@ from .progress import level_progress
               help="--target gltf: write what Babylon.js's loader reads (default), or what "
                    "EXT_lights_image_based's text says (docs/engines-gltf.md).")
 @click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
-              help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
+              help="Zstandard-supercompress KTX2 levels (--container ktx2; the bevy target does "
                    "by default).")
 @click.option("--each", is_flag=True,
               help="Bake every input into its own folder DIR/<name>/ (one process, inputs in "
@@ -63,11 +63,10 @@ from .progress import level_progress
                    "and the others are still baked (exit status 1).")
 @dds_header_option
 @environment_options
-def command(inputs, out_dir, container, each, size, levels, samples, source_size, clamp, lobe,
-            phong_exponents, cube_format,
-            bc6h_quality,
+def command(inputs, out_dir, container, pixel_format, old_cube_format, each, size, levels, samples,
+            source_size, clamp, lobe, phong_exponents, bc6h_quality,
             irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, into,
+            lut_format, old_lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, into,
             gltf_convention, supercompress, dds_header, environment):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
@@ -77,14 +76,16 @@ def command(inputs, out_dir, container, each, size, levels, samples, source_size
     \b
       $ envbake bake sky.hdr
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky
-      $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
-      $ envbake bake sky.hdr -o out/sky --format ktx2 --cube-format bc6h
+      $ envbake bake a.exr b.exr -o out/probes --container exr --size 128
+      $ envbake bake sky.hdr -o out/sky --container ktx2 --pixel-format bc6h
       $ envbake bake sky.hdr -o out/babylon --target babylon
       $ envbake bake sky.hdr --target gltf --into helmet.glb -o helmet_lit.glb
       $ envbake bake hdri/*.exr --each -o out/probes
     """
     import envbake
     from envbake.errors import UsageError
+    cube_format = _renamed("--cube-format", old_cube_format, "--pixel-format", pixel_format)
+    lut_format = _renamed("--lut-format", old_lut_format, "--lut-pixel-format", lut_format) or "rg16f"
     target = out_dir
     if each and out_dir is None:
         raise UsageError("--each bakes every input into DIR/<name>/: give DIR with -o/--output")
@@ -114,7 +115,7 @@ def command(inputs, out_dir, container, each, size, levels, samples, source_size
         if bars[path]:
             bars[path](level, done, total)
 
-    options = dict(format=container, size=size, levels=levels,
+    options = dict(format=container or "dds", size=size, levels=levels,
                    samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
                    phong_exponents=phong_exponents,
                    irradiance_size=irradiance_size, irradiance_method=irradiance_method,
@@ -137,6 +138,18 @@ def command(inputs, out_dir, container, each, size, levels, samples, source_size
             if bar:
                 bar.close()
     say_written(out_dir, target if engine == "gltf" else target + "/")
+
+
+def _renamed(old_name, old, new_name, new):
+    """The value of an option under its new name, or under its old one (with a deprecation line)."""
+    if old is None:
+        return new
+    from envbake.errors import UsageError
+    deprecated(f"{old_name} {old}", f"{new_name} {old}")
+    if new is not None and new != old:
+        raise UsageError(f"{new_name} {new} and the old {old_name} {old} disagree: give "
+                         f"{new_name} only")
+    return old
 
 
 def _bake_each(inputs, out_dir, options):

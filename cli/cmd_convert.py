@@ -3,8 +3,9 @@ import os
 
 import click
 
-from .options import (cube_format_option, dds_header_option, environment_options,
-                      file_attributes, load, output_option, output_path, say_written, size_option)
+from .options import (check_container, container_extension, cube_format_option, dds_header_option,
+                      environment_options, file_attributes, load, output_option, output_path,
+                      say_written, size_option)
 
 LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 
@@ -19,7 +20,8 @@ LAYOUTS = ["cube", "latlong", "hcross", "vcross", "hstrip", "vstrip"]
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(input, output, layout, size, format_, bc6h_quality, dds_header, environment):
+def command(input, output, layout, size, container, pixel_format, bc6h_quality, dds_header,
+            environment):
     """Reproject IN to any layout, area-filtering when shrinking.
 
     Without -o, writes <IN's name>_<layout> in the current directory, with IN's extension
@@ -36,11 +38,13 @@ def command(input, output, layout, size, format_, bc6h_quality, dds_header, envi
                          "to name its output, or -o OUT")
     if layout is None:
         layout = "cube" if output.lower().endswith(".dds") else "latlong"
-    ext = ".dds" if layout == "cube" else os.path.splitext(input)[1] or ".exr"
+    ext = container_extension(container, ".dds" if layout == "cube" else
+                              os.path.splitext(input)[1] or ".exr")
     target = output_path(output, [input], layout, ext)
+    check_container(target, container)
     env = load(input, environment)
     from envbake.pipeline.outputs import write_environment
-    write_environment(target, env, layout, size, format_, dds_header,
+    write_environment(target, env, layout, size, pixel_format, dds_header,
                       attributes={"envbake:source": input, "envbake:layout": layout,
                                   **file_attributes(environment)}, bc6h_quality=bc6h_quality)
     say_written(output, target)

@@ -2,8 +2,9 @@
 import click
 
 from .cmd_sh import bands_option, strength_option, window_option
-from .options import (cube_format_option, dds_header_option, environment_options,
-                      file_attributes, load, output_option, output_path, say_written, size_option)
+from .options import (check_container, container_extension, cube_format_option, dds_header_option,
+                      environment_options, file_attributes, load, output_option, output_path,
+                      say_written, size_option)
 
 
 @click.command("irradiance")
@@ -20,9 +21,8 @@ from .options import (cube_format_option, dds_header_option, environment_options
 @cube_format_option
 @dds_header_option
 @environment_options
-def command(inputs, output, size, sh_json, method, bands, window, strength, format_, bc6h_quality,
-            dds_header,
-            environment):
+def command(inputs, output, size, sh_json, method, bands, window, strength, container, pixel_format,
+            bc6h_quality, dds_header, environment):
     """Irradiance cube map of IN: E/pi, the outgoing radiance of a white Lambertian surface.
 
     Without -o, writes <IN's name>_irradiance.dds in the current directory. Several inputs
@@ -40,7 +40,8 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
         raise UsageError("give either input files or --sh, not both")
     if not sh_json and not inputs:
         raise UsageError("give an input file (or --sh sh.json)")
-    target = output_path(output, inputs or (sh_json,), "irradiance", ".dds")
+    target = output_path(output, inputs or (sh_json,), "irradiance", container_extension(container))
+    check_container(target, container)
     lattice = lattice_for(target)
     cubes, meta = [], {}
     if sh_json:
@@ -53,6 +54,6 @@ def command(inputs, output, size, sh_json, method, bands, window, strength, form
                                          strength=strength, bands=bands, lattice=lattice)])
     attributes = {"envbake:version": envbake.__version__, "envbake:kind": "irradiance E/pi",
                   "envbake:method": method, **meta, **file_attributes(environment)}
-    write_cube(target, cubes, format_, dds_header, attributes, lattice=lattice,
+    write_cube(target, cubes, pixel_format, dds_header, attributes, lattice=lattice,
                bc6h_quality=bc6h_quality)
     say_written(output, target)

@@ -1,7 +1,8 @@
 """envbake light-texture: the prefiltered chain of a textured area light."""
 import click
 
-from .options import output_path, say_written
+from .options import (check_container, container_extension, format_options, output_path,
+                      say_written)
 
 
 @click.command("light-texture")
@@ -12,9 +13,8 @@ from .options import output_path, say_written
 @click.option("--levels", type=click.IntRange(1, 64), default=None,
               help="Levels to write (default: every one, down to 1 x 1; an .exr always holds "
                    "the whole chain, as OpenEXR requires).")
-@click.option("--format", "format_", type=click.Choice(["rgba16f", "rgba32f"]), default="rgba16f",
-              show_default=True, help="Pixel format.")
-def command(image, output, levels, format_):
+@format_options(["rgba16f", "rgba32f"], "rgba16f")
+def command(image, output, levels, container, pixel_format):
     """Prefilter IMAGE, the radiance of a textured quad light, into the MIP chain that
     envbakeLtcTexturedSpecular and envbakeTexturedIrradiance (`envbake ltc --format glsl`)
     sample: level 0 the light, level k its clamped-cosine footprint 2^k texels wide,
@@ -29,8 +29,9 @@ def command(image, output, levels, format_):
     import os
     import envbake
     from envbake.pipeline.outputs import table_extension, write_light_texture
-    target = output_path(output, [image], suffix="light", ext=".dds")
+    target = output_path(output, [image], suffix="light", ext=container_extension(container))
+    check_container(target, container)
     table_extension(target, "a light texture is")          # before the work: nothing half-done
     chain = envbake.light_texture(image, levels=levels)
-    for path in write_light_texture(target, chain, format_, os.path.basename(image)):
+    for path in write_light_texture(target, chain, pixel_format, os.path.basename(image)):
         say_written(output, path)

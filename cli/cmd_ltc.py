@@ -1,7 +1,7 @@
 """envbake ltc: the LTC tables of GGX for polygonal lights, or the shader code that uses them."""
 import click
 
-from .options import emit_text, output_path, say_written
+from .options import check_container, emit_text, format_options, output_path, say_written
 
 
 @click.command("ltc")
@@ -10,11 +10,13 @@ from .options import emit_text, output_path, say_written
                    "--format glsl/hlsl, the shader file (default: standard output).")
 @click.option("--size", type=click.IntRange(2, 1024), default=64, show_default=True,
               help="Width and height of the tables (64: what existing shaders expect).")
-@click.option("--format", "format_", type=click.Choice(["rgba32f", "rgba16f", "glsl", "hlsl", "js"]),
-              default="rgba32f", show_default=True,
-              help="Pixel format of the tables, a shader language for the functions, or js: an "
-                   "ES module with the tables for three.js (RectAreaLightTexturesLib's layout).")
-def command(output, size, format_):
+@format_options(["rgba32f", "rgba16f"], "rgba32f", text_formats=("glsl", "hlsl", "js"),
+                text_help="Print text instead of the tables: glsl/hlsl the shader functions, js an "
+                          "ES module with the tables for three.js (RectAreaLightTexturesLib's "
+                          "layout).",
+                container_help="File container of the tables: names the default output "
+                               "(ltc_1/ltc_2.<container>) and must agree with -o's extension.")
+def command(output, size, container, pixel_format, text_format):
     """Fit the linearly transformed cosines of GGX (Heitz et al. 2016) and write their two
     tables, drop-in for Heitz's ltc_1/ltc_2 and three.js's LTC_MAT_1/2; without -o,
     ltc_1.dds and ltc_2.dds in the current directory.
@@ -25,12 +27,12 @@ def command(output, size, format_):
       $ envbake ltc --format glsl > ltc.glsl
       $ envbake ltc --format js -o ltc.js
     """
-    if format_ in ("glsl", "hlsl"):
+    if text_format in ("glsl", "hlsl"):
         from envbake.lighting.shaders import ltc_functions
-        emit_text(output, ltc_functions(format_, size))
+        emit_text(output, ltc_functions(text_format, size))
         return
     import envbake
-    if format_ == "js":
+    if text_format == "js":
         import os
         from envbake._version import __version__
         from envbake.io.js_module import encode_ltc_module
@@ -38,7 +40,8 @@ def command(output, size, format_):
         emit_text(output, encode_ltc_module(envbake.ltc_tables(size), __version__, name))
         return
     from envbake.pipeline.outputs import write_ltc
-    target = output_path(output, [], fixed="ltc.dds")
-    paths = write_ltc(target, envbake.ltc_tables(size), format_)
+    target = output_path(output, [], fixed=f"ltc.{container or 'dds'}")
+    check_container(target, container)
+    paths = write_ltc(target, envbake.ltc_tables(size), pixel_format)
     for path in paths:
         say_written(output, path)

@@ -1,7 +1,8 @@
 """envbake lut: the split-sum BRDF lookup table."""
 import click
 
-from .options import dds_header_option, emit_text, output_option, output_path, say_written
+from .options import (check_container, dds_header_option, emit_text, format_options, output_option,
+                      output_path, say_written)
 
 
 @click.command("lut")
@@ -13,15 +14,17 @@ from .options import dds_header_option, emit_text, output_option, output_path, s
 @click.option("--multiscatter", is_flag=True,
               help="Store R = bias, G = scale + bias for multiple-scattering compensation.")
 @click.option("--cloth", is_flag=True, help="Add B = the Charlie sheen DFG term.")
-@click.option("--format", "format_", type=click.Choice(["rg16f", "rg32f", "glsl", "hlsl"]),
-              default="rg16f", show_default=True,
-              help="DDS pixel format (rgba16f/rgba32f with --cloth), or a shader language: the "
-                   "split-sum lookup envbakeSpecular (to -o, or standard output).")
+@format_options(["rg16f", "rg32f"], "rg16f", text_formats=("glsl", "hlsl"),
+                text_help="Print shader functions instead of a LUT: the three specular lookups "
+                          "(envbakeSpecular, ...Dominant, ...Multitap), to -o or standard output.",
+                container_help="File container of the LUT: names the default output "
+                               "(brdf_lut.<container>) and must agree with -o's extension.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Also write envbake's K-tap table beside the LUT (<stem>_multitapK.<ext>, "
                    ".dds/.ktx2/.exr): the taps of envbakeSpecularMultitap.")
 @dds_header_option
-def command(output, size, samples, multiscatter, cloth, format_, multitap, dds_header):
+def command(output, size, samples, multiscatter, cloth, container, pixel_format, text_format,
+            multitap, dds_header):
     """Write the split-sum BRDF LUT: column NoV = (c+.5)/N, row 0 first = roughness (r+.5)/N.
 
     R = scale, G = bias: specular = prefiltered * (F0 * R + G). Written as .exr (float32),
@@ -33,18 +36,19 @@ def command(output, size, samples, multiscatter, cloth, format_, multitap, dds_h
       $ envbake lut -o brdf_lut_ms.exr --multiscatter --cloth
       $ envbake lut --format glsl > specular.glsl
     """
-    if format_ in ("glsl", "hlsl"):
+    if text_format is not None:
         from envbake.lighting.shaders import specular_function
-        emit_text(output, specular_function(format_))
+        emit_text(output, specular_function(text_format))
         return
     import envbake
     from envbake.pipeline.outputs import multitap_path, table_extension, write_lut, write_multitap
-    target = output_path(output, [], fixed="brdf_lut.dds")
+    target = output_path(output, [], fixed=f"brdf_lut.{container or 'dds'}")
+    check_container(target, container)
     taps = multitap_path(target, int(multitap)) if multitap else None
     if taps:                                # before the LUT is written: nothing half-done
         table_extension(taps, "--multitap: the table beside the LUT is")
     lut = envbake.brdf_lut(size=size, samples=samples, multiscatter=multiscatter, cloth=cloth)
-    write_lut(target, lut, format_, dds_header, multiscatter=multiscatter)
+    write_lut(target, lut, pixel_format, dds_header, multiscatter=multiscatter)
     say_written(output, target)
     if taps:
         write_multitap(taps, int(multitap))

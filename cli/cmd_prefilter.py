@@ -12,8 +12,9 @@ def exponent_list(text):
         raise click.BadParameter(f"{text!r}: exponents are above 0")
     return values
 
-from .options import (cube_format_option, dds_header_option, environment_options,
-                      file_attributes, load, output_option, output_path, say_written, size_option)
+from .options import (check_container, container_extension, cube_format_option, dds_header_option,
+                      environment_options, file_attributes, load, output_option, output_path,
+                      say_written, size_option)
 
 
 def prefilter_options(f):
@@ -46,7 +47,7 @@ def prefilter_options(f):
 @dds_header_option
 @environment_options
 def command(inputs, output, size, levels, samples, source_size, clamp, lobe, phong_exponents,
-            format_, bc6h_quality, dds_header, environment):
+            container, pixel_format, bc6h_quality, dds_header, environment):
     """Prefilter IN for GGX specular: level i of L holds roughness i/(L-1), alpha = r^2
     (--lobe phong: Phong's normalised (r.l)^n, n_i per level).
 
@@ -56,7 +57,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, lobe, pho
     \b
       $ envbake prefilter --levels 5 sky.exr
       $ envbake prefilter sky.exr -o out/specular.dds
-      $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --format rgb9e5
+      $ envbake prefilter a.exr b.exr -o probes.dds --size 128 --pixel-format rgb9e5
       $ envbake prefilter sky.exr --lobe phong --phong-exponents 1024,256,64,16,4,1
     """
     import envbake
@@ -64,7 +65,8 @@ def command(inputs, output, size, levels, samples, source_size, clamp, lobe, pho
     from envbake.lighting.specular import chain_description, default_levels, largest_face
     from .progress import level_progress
     levels = default_levels(size) if levels is None else levels
-    target = output_path(output, inputs, "specular", ".dds")
+    target = output_path(output, inputs, "specular", container_extension(container))
+    check_container(target, container)
     cubes = []
     for path in inputs:
         env = load(path, environment, working_size=largest_face(size, source_size))
@@ -80,7 +82,7 @@ def command(inputs, output, size, levels, samples, source_size, clamp, lobe, pho
     described, _ = chain_description(levels, lobe, phong_exponents, size)
     attributes = {"envbake:version": envbake.__version__, **described,
                   **file_attributes(environment)}
-    write_cube(target, cubes, format_, dds_header, attributes,
+    write_cube(target, cubes, pixel_format, dds_header, attributes,
                [{"envbake:source": p} for p in inputs], lattice=lattice_for(target),
                bc6h_quality=bc6h_quality)
     say_written(output, target)

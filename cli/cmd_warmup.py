@@ -39,7 +39,7 @@ JOBS = {
                                         "--size", "8", "--lobe", "phong",
                                         "--irradiance-method", "exact"]),
     "bake_exr": (("bake",), ["bake", "{dir}/cube.exr", "-o", "{dir}/bake_exr", "--size", "8",
-                             "--format", "exr"]),
+                             "--container", "exr"]),
     "check_exr": (("check", "bake_exr"), ["check", "{dir}/bake_exr", "-s", "{dir}/cube.exr"]),
     "lut_cloth": (("lut",), ["lut", "-o", "{dir}/lut_cloth.dds", "--size", "4", "--samples", "8",
                              "--multiscatter", "--cloth"]),

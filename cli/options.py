@@ -46,17 +46,95 @@ CUBE_FORMATS = ["rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"]
 bc6h_quality_option = click.option(
     "--bc6h-quality", type=click.Choice(["veryfast", "fast", "basic", "slow", "veryslow"]),
     default="basic", show_default=True,
-    help="BC6H encoder profile (Intel ISPC Texture Compressor), with --format bc6h.")
+    help="BC6H encoder profile (Intel ISPC Texture Compressor), with --pixel-format bc6h.")
+# One name for one thing, on every command: --container is the file container (dds, ktx2, exr),
+# --pixel-format the texels' format, --format only the text a command prints instead of a
+# texture (json, glsl, hlsl, js). The old spellings (--format for either, bake's --cube-format
+# and --lut-format) still work, with one line on stderr.
+CONTAINERS = ["dds", "ktx2", "exr"]
+
+
+def deprecated(old, new):
+    """The one-line warning an old spelling gets (on stderr, even with -q)."""
+    click.echo(f"envbake: {old} is deprecated; use {new}", err=True)
+
+
+def format_options(pixel_formats, default=None, text_formats=(), text_help=None,
+                   containers=CONTAINERS, bc6h=False, container_help=None):
+    """--container, --pixel-format and (for commands that can print text) --format; the
+    command gets `container` (None: from -o's extension, or the default name's), `pixel_format`
+    (`default` when not given) and, with text_formats, `text_format` (None: a texture). An old
+    `--format` naming a container or a pixel format is taken as the new option, with a
+    deprecation line."""
+    import functools
+
+    def decorate(f):
+        @functools.wraps(f)
+        def wrapper(*args, **kwargs):
+            old = kwargs.pop("format_", None)
+            container, pixel_format = kwargs.get("container"), kwargs.get("pixel_format")
+            text = None
+            if old is not None:
+                if old in text_formats:
+                    text = old
+                elif old in containers:
+                    deprecated(f"--format {old}", f"--container {old}")
+                    container = _agree("--container", container, old)
+                else:
+                    deprecated(f"--format {old}", f"--pixel-format {old}")
+                    pixel_format = _agree("--pixel-format", pixel_format, old)
+            kwargs["container"] = container
+            kwargs["pixel_format"] = pixel_format if pixel_format is not None else default
+            if text_formats:
+                kwargs["text_format"] = text
+            return f(*args, **kwargs)
+        wrapper = click.option(
+            "--container", type=click.Choice(list(containers)), default=None,
+            help=container_help or "File container: names the default output, and must agree "
+                 "with -o's extension (default: -o's extension, else .dds).")(wrapper)
+        wrapper = click.option(
+            "--pixel-format", type=click.Choice(list(pixel_formats)), default=None,
+            help=f"Pixel format{f' (default {default})' if default else ''}"
+                 + (" (DDS, KTX2; bc6h: 4x4 blocks, 8x smaller). EXR holds rgba16f as half, "
+                    "rgba32f as float." if bc6h else "."))(wrapper)
+        old_choices = list(text_formats) + list(pixel_formats) + list(containers)
+        wrapper = click.option(
+            "--format", "format_", type=click.Choice(old_choices), default=None,
+            hidden=not text_formats, metavar=f"[{'|'.join(text_formats)}]" if text_formats else None,
+            help=text_help)(wrapper)
+        if bc6h:
+            wrapper = bc6h_quality_option(wrapper)
+        return wrapper
+    return decorate
+
+
+def _agree(name, given, old):
+    if given is not None and given != old:
+        from envbake.errors import UsageError
+        raise UsageError(f"{name} {given} and the old --format {old} disagree: give {name} only")
+    return old
 
 
 def cube_format_option(f):
-    """--format (the pixel format of a cube map or image) and --bc6h-quality."""
-    f = bc6h_quality_option(f)
-    return click.option(
-        "--format", "format_", type=click.Choice(CUBE_FORMATS), default="rgba16f",
-        show_default=True,
-        help="Pixel format (DDS, KTX2; bc6h: 4x4 blocks, 8x smaller). EXR holds rgba16f as "
-             "half, rgba32f as float.")(f)
+    """--container, --pixel-format (of a cube map or image) and --bc6h-quality."""
+    return format_options(CUBE_FORMATS, "rgba16f", bc6h=True)(f)
+
+
+def container_extension(container, default=".dds"):
+    """The default output's extension: the --container's, else `default`."""
+    return f".{container}" if container else default
+
+
+def check_container(path, container):
+    """-o's extension must be the --container's, when both are given."""
+    if container is None:
+        return
+    import os
+    from envbake.errors import UsageError
+    ext = os.path.splitext(os.fspath(path))[1].lower()
+    if ext != f".{container}":
+        raise UsageError(f"{path}: the extension says {ext or 'nothing'} but "
+                         f"--container says {container}; change one (or leave --container out)")
 
 
 frame_options = [

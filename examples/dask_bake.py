@@ -54,8 +54,15 @@ def main(argv=None):
                     help="envbake's worker threads per task (default 1: dask runs one task per "
                          "worker thread, so the cores are busy already)")
     ap.add_argument("--size", type=int, default=256, help="specular face size (default 256)")
-    ap.add_argument("--format", default="dds", choices=["dds", "ktx2", "exr"])
+    ap.add_argument("--container", default=None, choices=["dds", "ktx2", "exr"],
+                    help="file container (default dds)")
+    ap.add_argument("--format", dest="old_format", default=None, choices=["dds", "ktx2", "exr"],
+                    help=argparse.SUPPRESS)         # the old spelling of --container
     args = ap.parse_args(argv)
+    if args.old_format:
+        print(f"envbake: --format {args.old_format} is deprecated; use --container "
+              f"{args.old_format}", file=sys.stderr)
+    container = args.container or args.old_format or "dds"
     from dask.distributed import Client, LocalCluster
     cluster = None
     if args.scheduler:
@@ -65,7 +72,7 @@ def main(argv=None):
         client = Client(cluster)
     try:
         results = bake_folder(client, args.hdri_dir, args.out_dir, args.threads,
-                              size=args.size, format=args.format)
+                              size=args.size, format=container)
     finally:
         client.close()
         if cluster is not None:

@@ -59,7 +59,7 @@ def write_corpus(folder, run_cli=None):
     if run_cli is not None:
         bake = p("bake")
         r = run_cli("bake", p("latlong.exr"), "-o", bake, "--size", 8, "--lut-size", 4,
-                    "--lut-samples", 16, "--irradiance-size", 4, "--format", "exr")
+                    "--lut-samples", 16, "--irradiance-size", 4, "--container", "exr")
         assert r.exit_code == 0, r.stderr
         files["manifest"] = os.path.join(bake, "manifest.json")
         files["exr-cube"] = os.path.join(bake, "specular.exr")

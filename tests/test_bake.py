@@ -69,38 +69,38 @@ def test_bake_is_byte_identical_across_runs_and_thread_counts(tmp_path):
     assert _envbake("--threads", "2", "bake", f"{DATA}/sky_sun.hdr", "-o", b, *SMALL).returncode == 0
     assert _digest(a) == _digest(b)
     c = tmp_path / "c"
-    assert _envbake("bake", f"{DATA}/sky_sun.hdr", "-o", c, "--format", "exr", *SMALL).returncode == 0
+    assert _envbake("bake", f"{DATA}/sky_sun.hdr", "-o", c, "--container", "exr", *SMALL).returncode == 0
     d = tmp_path / "d"
-    assert _envbake("--threads", "1", "bake", f"{DATA}/sky_sun.hdr", "-o", d, "--format", "exr",
+    assert _envbake("--threads", "1", "bake", f"{DATA}/sky_sun.hdr", "-o", d, "--container", "exr",
                     *SMALL).returncode == 0
     assert _digest(c) == _digest(d)
 
 
 def test_cube_map_array_equals_single_bakes(run, tmp_path):
     inputs = [f"{DATA}/sky_sun.hdr", f"{DATA}/direction.exr"]
-    assert run("bake", *inputs, "-o", tmp_path / "arr", *SMALL, "--cube-format", "rgba32f").exit_code == 0
+    assert run("bake", *inputs, "-o", tmp_path / "arr", *SMALL, "--pixel-format", "rgba32f").exit_code == 0
     m = json.loads((tmp_path / "arr" / "manifest.json").read_text())
     assert m["array_order"] == inputs
     arr = read_dds(tmp_path / "arr" / "specular.dds")
     assert arr.array_size == 2
     for k, path in enumerate(inputs):
         single = tmp_path / f"s{k}"
-        assert run("bake", path, "-o", single, *SMALL, "--cube-format", "rgba32f").exit_code == 0
+        assert run("bake", path, "-o", single, *SMALL, "--pixel-format", "rgba32f").exit_code == 0
         one = read_dds(single / "specular.dds")
         for m_ in range(3):
             np.testing.assert_array_equal(arr.levels[m_][6 * k:6 * k + 6], one.levels[m_])
         irr = read_dds(tmp_path / "arr" / "irradiance.dds").levels[0][6 * k:6 * k + 6]
         np.testing.assert_array_equal(irr, read_dds(single / "irradiance.dds").levels[0])
     # EXR: one multi-part file, a whole cube env map per part
-    assert run("bake", *inputs, "-o", tmp_path / "arr_exr", *SMALL, "--format", "exr",
-               "--cube-format", "rgba32f").exit_code == 0
+    assert run("bake", *inputs, "-o", tmp_path / "arr_exr", *SMALL, "--container", "exr",
+               "--pixel-format", "rgba32f").exit_code == 0
     img = read_image(tmp_path / "arr_exr" / "specular.exr", all_levels=True)
     assert len(img.mips) == 2 and img.cube_env and img.attributes["envbake:levels"] == 3
     for k, path in enumerate(inputs):
         assert [lv.shape[:2] for lv in img.mips[k]][:3] == [(192, 32), (96, 16), (48, 8)]
         single = tmp_path / f"e{k}"
-        assert run("bake", path, "-o", single, *SMALL, "--format", "exr",
-                   "--cube-format", "rgba32f").exit_code == 0
+        assert run("bake", path, "-o", single, *SMALL, "--container", "exr",
+                   "--pixel-format", "rgba32f").exit_code == 0
         one = read_image(single / "specular.exr", all_levels=True)
         for m_ in range(len(one.mips[0])):
             np.testing.assert_array_equal(img.mips[k][m_], one.mips[0][m_])
@@ -205,7 +205,7 @@ def test_bake_is_byte_identical_wherever_the_checkout_lives(tmp_path):
         (root / "data").mkdir(parents=True)
         shutil.copy(f"{DATA}/sky_sun.hdr", root / "data" / "sky.hdr")
         for fmt in ("dds", "exr"):
-            r = _envbake("bake", "data/sky.hdr", "-o", f"out_{fmt}", "--format", fmt, *SMALL, cwd=root)
+            r = _envbake("bake", "data/sky.hdr", "-o", f"out_{fmt}", "--container", fmt, *SMALL, cwd=root)
             assert r.returncode == 0, r.stderr
         digests.append({fmt: _digest(root / f"out_{fmt}") for fmt in ("dds", "exr")})
     assert digests[0] == digests[1]

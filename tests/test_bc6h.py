@@ -77,7 +77,7 @@ def test_decoded_error_per_level_and_by_quality(chains, tmp_path):
 def test_the_command_writes_the_same_blocks_and_pads_small_levels(run, tmp_path):
     out = tmp_path / "spec.dds"
     assert run("prefilter", f"{DATA}/sky_sun.hdr", "-o", out, "--size", 16, "--levels", 5,
-               "--format", "bc6h").exit_code == 0
+               "--pixel-format", "bc6h").exit_code == 0
     head = dds.read_dds(out, decode=False)
     assert head.format == "bc6h" and head.level_sizes == [(16, 16), (8, 8), (4, 4), (2, 2), (1, 1)]
     data = out.read_bytes()
@@ -85,7 +85,7 @@ def test_the_command_writes_the_same_blocks_and_pads_small_levels(run, tmp_path)
     assert len(data) == 148 + 6 * 16 * (16 + 4 + 1 + 1 + 1)
     ref = tmp_path / "ref.dds"
     assert run("prefilter", f"{DATA}/sky_sun.hdr", "-o", ref, "--size", 16, "--levels", 5,
-               "--format", "rgba32f").exit_code == 0
+               "--pixel-format", "rgba32f").exit_code == 0
     top = dds.read_dds(ref).levels[0][..., :3]
     decoded = oiio_decode(out).reshape(top.shape)
     assert np.median(np.abs(decoded @ W - top @ W) / (top @ W)) < 0.01
@@ -120,7 +120,7 @@ def test_threads_do_not_change_the_bytes(tmp_path):
     for threads in ("1", "2"):
         out = tmp_path / f"t{threads}.ktx2"
         r = subprocess.run([exe, "--threads", threads, "prefilter", f"{DATA}/sky_sun.hdr", "-o",
-                            str(out), "--size", "32", "--format", "bc6h"], capture_output=True, text=True)
+                            str(out), "--size", "32", "--pixel-format", "bc6h"], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         outs.append(out.read_bytes())
     assert outs[0] == outs[1] and outs[0][:12] == b"\xabKTX 20\xbb\r\n\x1a\n"

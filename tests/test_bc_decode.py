@@ -58,8 +58,8 @@ def test_bc6h_bakes_are_audited_and_inspected(tmp_path):
     sky = f"{DATA}/sky_sun.hdr"
     for container in ("dds", "ktx2"):
         out = tmp_path / container
-        r = invoke("bake", sky, "-o", out, "--size", "32", "--cube-format", "bc6h",
-                   "--format", container, "--lut-size", "16", "--lut-samples", "64")
+        r = invoke("bake", sky, "-o", out, "--size", "32", "--pixel-format", "bc6h",
+                   "--container", container, "--lut-size", "16", "--lut-samples", "64")
         assert r.exit_code == 0, r.stderr
         r = invoke("check", out, "-s", sky)
         assert r.exit_code == 0 and "pass" in r.stdout, r.stdout

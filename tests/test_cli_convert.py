@@ -21,7 +21,7 @@ def test_direction_coded_lands_on_the_right_faces(run, tmp_path, direction_latlo
     out = tmp_path / f"out.{ext}"
     size = 64 if layout == "latlong" else 16
     r = run("convert", direction_latlong, "-o", out, "--layout", layout, "--size", size,
-            "--format", "rgba32f")
+            "--pixel-format", "rgba32f")
     assert r.exit_code == 0, r.stderr
     env = load_environment(out)
     if layout == "latlong":

@@ -67,7 +67,7 @@ def test_convert_lut_bake_preview_defaults(work):
     assert r.returncode == 0 and r.stderr.strip() == "envbake: wrote dir/", r.stderr
     assert sorted(os.listdir(work / "dir")) == ["brdf_lut.dds", "irradiance.dds", "manifest.json",
                                                 "sh.json", "specular.dds"]
-    r = _envbake(work, "bake", "dir.exr", "--format", "exr", "-o", "dir_exr", "--size", "16",
+    r = _envbake(work, "bake", "dir.exr", "--container", "exr", "-o", "dir_exr", "--size", "16",
                  "--lut-size", "8", "--lut-samples", "16")
     assert r.returncode == 0 and (work / "dir_exr" / "specular.exr").exists()
     r = _envbake(work, "preview", "dir", "--width", "120")

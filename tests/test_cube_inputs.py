@@ -46,10 +46,10 @@ def test_a_cube_on_the_output_lattice_is_level0(latlong, tmp_path, layout, ext):
     bit (rgba32f; an OpenEXR cube on OpenEXR's lattice, prefiltered into an OpenEXR cube)."""
     cube = tmp_path / f"cube.{ext}"
     r = invoke("convert", latlong, "-o", cube, "--layout", layout, "--size", FACE,
-               "--format", "rgba32f")
+               "--pixel-format", "rgba32f")
     assert r.exit_code == 0, r.stderr
     out = tmp_path / ("level0.exr" if (layout, ext) == ("cube", "exr") else "level0.dds")
-    level0 = _level0(cube, out, FACE, "--format", "rgba32f")
+    level0 = _level0(cube, out, FACE, "--pixel-format", "rgba32f")
     kind, faces, _, lattice = read_raw(cube)
     assert kind == "cube" and faces.shape == (6, FACE, FACE, 3)
     assert np.array_equal(level0, faces), np.abs(level0 - faces).max()
@@ -61,7 +61,7 @@ def test_engine_cubes_are_level0(latlong, tmp_path, target, name):
     r = invoke("bake", latlong, "-o", tmp_path / "bake", "--target", target, "--size", FACE)
     assert r.exit_code == 0, r.stderr
     source = tmp_path / "bake" / name
-    level0 = _level0(source, tmp_path / "level0.dds", FACE, "--format", "rgba32f")
+    level0 = _level0(source, tmp_path / "level0.dds", FACE, "--pixel-format", "rgba32f")
     assert np.array_equal(level0, read_raw(source)[1])
 
 
@@ -71,8 +71,8 @@ def test_a_cube_twice_as_large_gives_its_2x2_means(latlong, tmp_path, layout, ex
     2 x 2 (tests/naive.py's, with its own solid angles)."""
     cube = tmp_path / f"cube.{ext}"
     assert invoke("convert", latlong, "-o", cube, "--layout", layout, "--size", 2 * FACE,
-                  "--format", "rgba32f").exit_code == 0
-    level0 = _level0(cube, tmp_path / "level0.dds", FACE, "--format", "rgba32f")
+                  "--pixel-format", "rgba32f").exit_code == 0
+    level0 = _level0(cube, tmp_path / "level0.dds", FACE, "--pixel-format", "rgba32f")
     want = naive.cube_box_means(read_raw(cube)[1].astype(np.float64), FACE)
     np.testing.assert_allclose(level0, want, rtol=2e-6, atol=1e-7)
     assert level0.max() == pytest.approx(want.max(), rel=1e-6)     # the hot texel, a quarter
@@ -92,7 +92,7 @@ def test_a_photographed_cube_bakes_to_itself_with_its_hot_texel(tmp_path_factory
     hot[2, 100, 37] = 1000.0 * hot.mean()
     dds = tmp_path / "hot.dds"
     write_cube(str(dds), [[hot]], "rgba32f")
-    assert invoke("bake", dds, "-o", tmp_path / "hot", "--cube-format", "rgba32f").exit_code == 0
+    assert invoke("bake", dds, "-o", tmp_path / "hot", "--pixel-format", "rgba32f").exit_code == 0
     assert np.array_equal(read_cube_levels(tmp_path / "hot" / "specular.dds")[0][0], hot)
 
 
@@ -113,7 +113,7 @@ def test_check_fails_a_blurred_level0_of_a_cube_input(latlong, tmp_path):
     import envbake
     cube = tmp_path / "cube.dds"
     assert invoke("convert", latlong, "-o", cube, "--layout", "cube", "--size", 64,
-                  "--format", "rgba32f").exit_code == 0
+                  "--pixel-format", "rgba32f").exit_code == 0
     faces = read_raw(cube)[1]
     rows = {}
     for label, level0 in (("itself", faces), ("blurred", _blurred(faces))):

@@ -25,7 +25,7 @@ def bakes(tmp_path_factory):
     folder = tmp_path_factory.mktemp("bevy")
     src = f"{DATA}/sky_sun.hdr"
     assert invoke("bake", src, "-o", folder / "bevy", "--target", "bevy", "--size", 64, "-q").exit_code == 0
-    assert invoke("bake", src, "-o", folder / "plain", "--format", "ktx2", "--cube-format", "rgb9e5",
+    assert invoke("bake", src, "-o", folder / "plain", "--container", "ktx2", "--pixel-format", "rgb9e5",
                   "--size", 64, "--rotate", 0, "--mirror", "z", "-q").exit_code == 0
     return folder
 

@@ -44,7 +44,7 @@ def test_a_direction_coded_map_lands_where_the_option_says(run, tmp_path, direct
     # world texel w shows the file's colour at F^T w
     out = tmp_path / "cube.dds"
     assert run("convert", direction_latlong, "-o", out, "--layout", "cube", "--size", 16,
-               "--format", "rgba32f", *args).exit_code == 0
+               "--pixel-format", "rgba32f", *args).exit_code == 0
     w = g.cube_directions(16)
     np.testing.assert_allclose(read_dds(out).levels[0][..., :3], direction_coded(w @ F), atol=0.03)
     # EXR cubes (OpenEXR's lattice), the specular level 0 and the irradiance follow the same frame
@@ -54,10 +54,10 @@ def test_a_direction_coded_map_lands_where_the_option_says(run, tmp_path, direct
                                direction_coded(g.cube_directions(16, "exr") @ F), atol=0.03)
     spec = tmp_path / "spec.dds"
     assert run("prefilter", direction_latlong, "-o", spec, "--size", 16, "--levels", 2,
-               "--format", "rgba32f", *args).exit_code == 0
+               "--pixel-format", "rgba32f", *args).exit_code == 0
     np.testing.assert_allclose(read_dds(spec).levels[0][..., :3], direction_coded(w @ F), atol=0.03)
     irr = tmp_path / "irr.dds"
-    assert run("irradiance", direction_latlong, "-o", irr, "--size", 8, "--format", "rgba32f",
+    assert run("irradiance", direction_latlong, "-o", irr, "--size", 8, "--pixel-format", "rgba32f",
                "--window", "none", *args).exit_code == 0
     n = g.cube_directions(8)
     np.testing.assert_allclose(read_dds(irr).levels[0][..., :3], 0.5 + (n @ F) / 3, atol=3e-3)

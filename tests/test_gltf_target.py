@@ -136,8 +136,8 @@ def test_the_default_output_is_a_glb_named_after_the_input(tmp_path, monkeypatch
 
 
 @pytest.mark.parametrize("options, needle", [
-    (("--target", "gltf", "--format", "ktx2"), "--format"),
-    (("--target", "gltf", "--cube-format", "rgba16f"), "RGBD PNGs"),
+    (("--target", "gltf", "--container", "ktx2"), "--container"),
+    (("--target", "gltf", "--pixel-format", "rgba16f"), "RGBD PNGs"),
     (("--target", "gltf", "--supercompress", "zstd"), "only the bevy target"),
     (("--target", "gltf", "--levels", "1"), "2 to 5 levels"),
     (("--target", "gltf", "--levels", "6"), "2 to 5 levels"),

@@ -66,18 +66,18 @@ def files(tmp_path_factory):
     for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"):
         out[f"specular-{fmt}"] = (folder / f"spec_{fmt}.ktx2", fmt, 6, 0, 4)
         assert invoke("prefilter", src, "-o", out[f"specular-{fmt}"][0], "--size", 32, "--levels", 4,
-                      "--format", fmt).exit_code == 0
+                      "--pixel-format", fmt).exit_code == 0
     out["array"] = (folder / "array.ktx2", "rgba16f", 6, 2, 2)
     assert invoke("prefilter", src, f"{DATA}/direction.exr", "-o", out["array"][0], "--size", 16).exit_code == 0
     out["irradiance"] = (folder / "irr.ktx2", "rgba16f", 6, 0, 1)
     assert invoke("irradiance", src, "-o", out["irradiance"][0], "--size", 8).exit_code == 0
     out["latlong"] = (folder / "latlong.ktx2", "rgba32f", 1, 0, 1)
     assert invoke("convert", src, "-o", out["latlong"][0], "--layout", "latlong", "--size", 64,
-                  "--format", "rgba32f").exit_code == 0
+                  "--pixel-format", "rgba32f").exit_code == 0
     for fmt, cloth in (("rg16f", False), ("rg32f", False), ("rg16f", True)):
         key = f"lut-{fmt}{'-cloth' if cloth else ''}"
         out[key] = (folder / f"{key}.ktx2", fmt.replace("rg", "rgba") if cloth else fmt, 1, 0, 1)
-        assert invoke("lut", "-o", out[key][0], "--size", 16, "--samples", 64, "--format", fmt,
+        assert invoke("lut", "-o", out[key][0], "--size", 16, "--samples", 64, "--pixel-format", fmt,
                       *(["--cloth"] if cloth else [])).exit_code == 0
     return out
 

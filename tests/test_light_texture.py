@@ -102,7 +102,7 @@ def test_command_files_metadata_and_determinism(tmp_path):
     assert "form factor" in side["envbake:filter"] and "2^k" in side["envbake:widths"]
     assert side["envbake:border"].startswith("none") and side["envbake:levels"] == "6"
     assert invoke("light-texture", src, "-o", tmp_path / "t.ktx2", "--levels", 3,
-                  "--format", "rgba32f").exit_code == 0
+                  "--pixel-format", "rgba32f").exit_code == 0
     k = read_ktx2(tmp_path / "t.ktx2")
     assert k.format == "rgba32f" and len(k.levels) == 3
     assert "form factor" in k.key_values["envbake:filter"] and k.key_values["envbake:levels"] == "3"

@@ -205,7 +205,7 @@ def test_ltc_command_outputs_and_determinism(tmp_path, run):
     from envbake.io.dds import read_dds
     d = read_dds(tmp_path / "t1_1.dds")
     assert d.format == "rgba32f" and d.levels[0].shape == (1, 16, 16, 4)
-    assert run("ltc", "-o", tmp_path / "h.ktx2", "--size", 16, "--format", "rgba16f").exit_code == 0
+    assert run("ltc", "-o", tmp_path / "h.ktx2", "--size", 16, "--pixel-format", "rgba16f").exit_code == 0
     from envbake.io.ktx2 import read_ktx2
     k = read_ktx2(tmp_path / "h_2.ktx2")
     assert k.format == "rgba16f" and "magnitude" in k.key_values["envbake:kind"]

@@ -46,7 +46,7 @@ def test_exrenvmap_reads_envbake_cubes(tmp_path, source, run):
     exe = executable("exrenvmap", "openexr")
     cube = tmp_path / "cube.exr"
     assert run("convert", source.source, "-o", cube, "--layout", "cube", "--size", 128,
-               "--format", "rgba32f").exit_code == 0
+               "--pixel-format", "rgba32f").exit_code == 0
     latlong = tmp_path / "ll.exr"
     r = subprocess.run([exe, "-l", "-w", "512", str(cube), str(latlong)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

@@ -72,7 +72,7 @@ def bakes(tmp_path_factory):
         for fmt in ("rgba16f", "rgba32f", "r11g11b10f", "rgb9e5", "bc6h"):
             files[f"{ext}-{fmt}"] = folder / f"spec_{fmt}.{ext}"
             assert invoke("prefilter", src, "-o", files[f"{ext}-{fmt}"], "--size", 32,
-                          "--format", fmt).exit_code == 0
+                          "--pixel-format", fmt).exit_code == 0
     files["irradiance"] = folder / "irr.dds"
     assert invoke("irradiance", src, "-o", files["irradiance"], "--size", 16).exit_code == 0
     files["convert"] = folder / "cube.dds"
@@ -137,7 +137,7 @@ def test_a_flipped_face_fails(gl, bakes, face, tmp_path):
 @pytest.mark.parametrize("fmt", ["rg16f", "rg32f"])
 def test_the_lut_samples_at_nov_roughness(gl, tmp_path, run, fmt):
     out = tmp_path / "lut.dds"
-    assert run("lut", "-o", out, "--size", 32, "--samples", 256, "--format", fmt).exit_code == 0
+    assert run("lut", "-o", out, "--size", 32, "--samples", 256, "--pixel-format", fmt).exit_code == 0
     tex = upload_file(gl, out)
     lut = read_dds(out).levels[0][0]
     rng = np.random.default_rng(1)

@@ -213,12 +213,12 @@ def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
     from envbake.io.images import read_image
     src = f"{DATA}/sky_sun.hdr"
     out = tmp_path / "spec.dds"
-    r = run("prefilter", src, "-o", out, "--size", 32, "--format", "rgba32f")
+    r = run("prefilter", src, "-o", out, "--size", 32, "--pixel-format", "rgba32f")
     assert r.exit_code == 0, r.stderr
     dds = read_dds(out)
     assert dds.cube and len(dds.levels) == 3 and dds.levels[-1].shape[1] == 8
     exr = tmp_path / "spec.exr"
-    assert run("prefilter", src, "-o", exr, "--size", 32, "--format", "rgba32f").exit_code == 0
+    assert run("prefilter", src, "-o", exr, "--size", 32, "--pixel-format", "rgba32f").exit_code == 0
     img = read_image(exr, all_levels=True)
     assert img.cube_env and img.attributes["envbake:levels"] == 3
     assert img.attributes["envbake:roughness"] == "0,0.5,1"
@@ -233,7 +233,7 @@ def test_prefilter_command_dds_exr_and_arrays(run, tmp_path):
         assert rel.mean() < 0.002 and rel.max() < 0.03, (m, rel.mean(), rel.max())
     arr = tmp_path / "probes.dds"
     assert run("prefilter", src, f"{DATA}/direction.exr", "-o", arr, "--size", 32,
-               "--format", "rgba32f").exit_code == 0
+               "--pixel-format", "rgba32f").exit_code == 0
     a = read_dds(arr)
     assert a.array_size == 2
     for m in range(3):
@@ -246,28 +246,28 @@ def test_prefilter_options_clamp_source_size_formats(run, tmp_path):
     from envbake.io.dds import read_dds
     src = f"{DATA}/sky_sun.hdr"
     base = tmp_path / "base.dds"
-    assert run("prefilter", src, "-o", base, "--size", 16, "--format", "rgba32f").exit_code == 0
+    assert run("prefilter", src, "-o", base, "--size", 16, "--pixel-format", "rgba32f").exit_code == 0
     clamped = tmp_path / "clamped.dds"
-    assert run("prefilter", src, "-o", clamped, "--size", 16, "--format", "rgba32f",
+    assert run("prefilter", src, "-o", clamped, "--size", 16, "--pixel-format", "rgba32f",
                "--clamp", 10).exit_code == 0
     a, b = read_dds(base), read_dds(clamped)
     assert b.levels[0][..., :3].max() <= 10.5 < a.levels[0][..., :3].max()
     assert b.levels[-1].mean() < a.levels[-1].mean()          # the sun's energy is clipped away
     small = tmp_path / "small_source.dds"
     assert run("prefilter", src, "-o", small, "--size", 16, "--source-size", 32,
-               "--format", "rgba32f").exit_code == 0
+               "--pixel-format", "rgba32f").exit_code == 0
     # a coarser source pyramid changes the sampled levels little
     np.testing.assert_allclose(read_dds(small).levels[1], a.levels[1], rtol=0.05)
     for fmt in ("r11g11b10f", "rgb9e5"):
         out = tmp_path / f"{fmt}.dds"
-        assert run("prefilter", src, "-o", out, "--size", 16, "--format", fmt).exit_code == 0
+        assert run("prefilter", src, "-o", out, "--size", 16, "--pixel-format", fmt).exit_code == 0
         d = read_dds(out)
         assert d.format == fmt
         np.testing.assert_allclose(d.levels[1], a.levels[1][..., :3], rtol=0.02)
     legacy = tmp_path / "legacy.dds"
     assert run("prefilter", src, "-o", legacy, "--size", 16, "--dds-header", "legacy").exit_code == 0
     assert read_dds(legacy).legacy_header
-    r = run("prefilter", src, "-o", tmp_path / "x.dds", "--size", 16, "--format", "rgb9e5",
+    r = run("prefilter", src, "-o", tmp_path / "x.dds", "--size", 16, "--pixel-format", "rgb9e5",
             "--dds-header", "legacy")
     assert r.exit_code == 2 and "no D3DFMT code" in r.stderr
     r = run("prefilter", src, "-o", tmp_path / "x.hdr", "--size", 16)

@@ -38,7 +38,7 @@ def test_a_bright_sun_through_prefilter_writes_no_inf(tmp_path, fmt):
     src = _bright_sun(tmp_path)
     out = tmp_path / "spec.dds"
     r = subprocess.run([_exe(), "prefilter", str(src), "-o", str(out), "--size", "32",
-                        "--format", fmt], capture_output=True, text=True)
+                        "--pixel-format", fmt], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "RuntimeWarning" not in r.stderr and "overflow" not in r.stderr
     warnings_ = [ln for ln in r.stderr.splitlines() if ln]
@@ -52,7 +52,7 @@ def test_a_bright_sun_through_prefilter_writes_no_inf(tmp_path, fmt):
     assert count >= int((top >= 0.99 * 64512).sum())
     # rgba32f keeps the values, without a warning
     r = subprocess.run([_exe(), "prefilter", str(src), "-o", str(tmp_path / "f.dds"), "--size", "32",
-                        "--format", "rgba32f"], capture_output=True, text=True)
+                        "--pixel-format", "rgba32f"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stderr == ""
     assert dds.read_dds(tmp_path / "f.dds").levels[0].max() > 1e5
 

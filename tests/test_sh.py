@@ -231,7 +231,7 @@ def test_irradiance_command_sh_and_exact(run, tmp_path):
     for method in ("sh", "exact"):
         out = tmp_path / f"irr_{method}.exr"
         r = run("irradiance", f"{DATA}/direction.exr", "-o", out, "--size", 16, "--method", method,
-                "--format", "rgba32f", "--window", "none")
+                "--pixel-format", "rgba32f", "--window", "none")
         assert r.exit_code == 0, r.stderr
         env = load_environment(out)              # OpenEXR's faces, at OpenEXR's directions
         assert env.lattice == "exr"
@@ -240,7 +240,7 @@ def test_irradiance_command_sh_and_exact(run, tmp_path):
     js = tmp_path / "sh.json"
     run("sh", f"{DATA}/direction.exr", "-o", js, "--window", "none")
     out = tmp_path / "from_sh.dds"
-    assert run("irradiance", "--sh", js, "-o", out, "--size", 16, "--format", "rgba32f").exit_code == 0
+    assert run("irradiance", "--sh", js, "-o", out, "--size", 16, "--pixel-format", "rgba32f").exit_code == 0
     np.testing.assert_allclose(load_environment(out).pixels, want, atol=3e-3)
     r = run("irradiance", "-o", out)
     assert r.exit_code == 2 and "give an input file" in r.stderr

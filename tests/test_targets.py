@@ -25,16 +25,16 @@ def test_target_bakes_are_byte_identical_for_any_thread_count(tmp_path, target, 
 
 
 @pytest.mark.parametrize("options, needle", [
-    (("--target", "filament", "--format", "ktx2"), "--format"),
+    (("--target", "filament", "--container", "ktx2"), "--container"),
     (("--target", "babylon", "--ltc"), "--ltc"),
     (("--target", "babylon", "--levels", "4"), "Babylon.js reads all"),
-    (("--target", "filament", "--cube-format", "rgb9e5"), "Filament's KTX1 loader"),
+    (("--target", "filament", "--pixel-format", "rgb9e5"), "Filament's KTX1 loader"),
     (("--target", "babylon", "--supercompress", "zstd"), "only the bevy target"),
-    (("--supercompress", "zstd"), "--format ktx2"),
-    (("--target", "cesium", "--cube-format", "rgb9e5"), "Cesium's KTX2 loader"),
+    (("--supercompress", "zstd"), "--container ktx2"),
+    (("--target", "cesium", "--pixel-format", "rgb9e5"), "Cesium's KTX2 loader"),
     (("--target", "cesium", "--supercompress", "zstd"), "only the bevy target"),
     (("--target", "playcanvas", "--size", "128"), "512 x 512 RGBP"),
-    (("--target", "playcanvas", "--cube-format", "rgba16f"), "512 x 512 RGBP"),
+    (("--target", "playcanvas", "--pixel-format", "rgba16f"), "512 x 512 RGBP"),
     (("--target", "playcanvas", "--levels", "5"), "7 levels"),
     (("--target", "playcanvas", "--window", "hann"), "exact E/pi"),
 ])
@@ -100,7 +100,7 @@ def test_preview_and_view_say_what_a_target_bake_is(target_bakes, tmp_path, comm
 def test_a_target_takes_an_explicit_cube_format(tmp_path):
     from envbake.io import ktx2
     r = invoke("bake", f"{DATA}/direction.exr", "-o", tmp_path / "out", "--size", 16,
-               "--target", "bevy", "--cube-format", "rgba16f", "-q")
+               "--target", "bevy", "--pixel-format", "rgba16f", "-q")
     assert r.exit_code == 0, r.stderr
     image = ktx2.read_ktx2(tmp_path / "out" / "direction_specular.ktx2")
     assert image.format == "rgba16f" and image.supercompression == "zstd"

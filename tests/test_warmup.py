@@ -91,7 +91,7 @@ def test_commands_after_warmup_compile_nothing(warm):
             ["lut", "-o", os.path.join(out, "lut.dds")],
             ["convert", SKY, "-o", os.path.join(out, "cube.dds"), "--layout", "cube", "--size", "64"],
             ["bake", os.path.join(out, "cube.dds"), "-o", os.path.join(out, "bake_cube"),
-             "--size", "64", "--format", "ktx2"],
+             "--size", "64", "--container", "ktx2"],
             ["check", os.path.join(out, "bake"), "-s", SKY],
             ["info", os.path.join(out, "bake", "specular.dds")]]
     for args in runs:

@@ -22,7 +22,7 @@ _MAX = {
 UNSIGNED = ("r11g11b10f", "rgb9e5", "bc6h")
 
 
-KEEP_THEM = "write rgba32f (--format or --cube-format rgba32f) to keep them"
+KEEP_THEM = "write rgba32f (--pixel-format rgba32f) to keep them"
 
 
 def fit_levels(levels, format, target, advice=KEEP_THEM):

@@ -70,7 +70,7 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
         raise UsageError(f"{'--into' if into is not None else '--gltf-convention'} goes with "
                          "--target gltf")
     if target is not None:
-        for name, given in (("--format", format != "dds"), ("--ltc", ltc), ("--multitap", multitap),
+        for name, given in (("--container", format != "dds"), ("--ltc", ltc), ("--multitap", multitap),
                             ("--multiscatter", multiscatter), ("--cloth", cloth),
                             ("--irradiance-method exact", irradiance_method != "sh")):
             if given:
@@ -85,13 +85,13 @@ def bake(inputs, out_dir, format="dds", size=SPECULAR_SIZE, levels=None, samples
                             gltf_convention=gltf_convention, input_transfer=input_transfer)
     if supercompress and format != "ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 is supercompressed; "
-                         "add --format ktx2")
+                         "add --container ktx2")
     if format not in ("dds", "ktx2", "exr"):
-        raise UsageError(f"--format {format!r}: bake writes dds, ktx2 or exr")
+        raise UsageError(f"--container {format!r}: bake writes dds, ktx2 or exr")
     cube_format = cube_format or "rgba16f"
     if format == "exr" and cube_format not in ("rgba16f", "rgba32f"):
-        raise UsageError(f"--cube-format {cube_format}: OpenEXR holds rgba16f (half) or rgba32f "
-                         "(float); use --format dds or ktx2 for GPU formats")
+        raise UsageError(f"--pixel-format {cube_format}: OpenEXR holds rgba16f (half) or rgba32f "
+                         "(float); use --container dds or ktx2 for GPU formats")
     if not inputs:
         raise UsageError("bake needs at least one input")
     levels = default_levels(size) if levels is None else levels
@@ -211,17 +211,17 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
     if supercompress and name != "bevy":
         raise UsageError("--supercompress: only the bevy target writes KTX2")
     if name == "filament" and cube_format not in (None, "r11g11b10f", "rgba32f"):
-        raise UsageError(f"--cube-format {cube_format}: Filament's KTX1 loader reads r11g11b10f "
+        raise UsageError(f"--pixel-format {cube_format}: Filament's KTX1 loader reads r11g11b10f "
                          "(the default) or rgba32f (written as RGB32F)")
     if name == "filament" and cube_format == "rgba32f":
         cube_format = "rgb32f"
     if name == "gltf" and cube_format is not None:
-        raise UsageError(f"--cube-format {cube_format}: a glTF light's faces are RGBD PNGs; "
-                         "leave --cube-format out")
+        raise UsageError(f"--pixel-format {cube_format}: a glTF light's faces are RGBD PNGs; "
+                         "leave --pixel-format out")
     if name == "playcanvas":
         _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size)
     if name == "cesium" and cube_format not in (None, "rgba16f", "rgba32f"):
-        raise UsageError(f"--cube-format {cube_format}: Cesium's KTX2 loader reads uncompressed "
+        raise UsageError(f"--pixel-format {cube_format}: Cesium's KTX2 loader reads uncompressed "
                          "rgba16f (the default) or rgba32f")
     path = os.fspath(inputs[0])
     stem = input_stem(path)
@@ -278,7 +278,7 @@ def _bake_target(inputs, out_dir, name, *, size, levels, samples, source_size, c
 
 
 def _refuse_for_playcanvas(size, cube_format, window, strength, irradiance_size):
-    fixed = [("--size", size != SPECULAR_SIZE), ("--cube-format", cube_format is not None),
+    fixed = [("--size", size != SPECULAR_SIZE), ("--pixel-format", cube_format is not None),
              ("--irradiance-size", irradiance_size != IRRADIANCE_SIZE)]
     for name, given in fixed:
         if given:

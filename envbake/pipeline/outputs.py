@@ -43,7 +43,7 @@ def exr_pixel_type(format):
         return "float"
     if format in ("rgba16f", "half", "rg16f"):
         return "half"
-    raise UsageError(f"--format {format} is a GPU format (DDS, KTX2); OpenEXR holds rgba16f "
+    raise UsageError(f"--pixel-format {format} is a GPU format (DDS, KTX2); OpenEXR holds rgba16f "
                      "(half) or rgba32f (float)")
 
 
@@ -95,7 +95,7 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
     ext = extension(path)
     if supercompress and ext != ".ktx2":
         raise UsageError(f"--supercompress {supercompress}: only KTX2 files are supercompressed, "
-                         f"not {ext}; use --format ktx2")
+                         f"not {ext}; use --container ktx2")
     if ext not in (".dds", ".ktx2", ".exr"):
         raise UsageError(f"{path}: a cube map is written as .dds, .ktx2 or .exr, not "
                          f"{ext or 'no extension'}")
@@ -104,7 +104,7 @@ def write_cube(path, cubes, format="rgba16f", dds_header="dx10", attributes=None
                          f"{ext} cube, which holds the {lattice_for(path)!r} lattice; compute them "
                          f"with lattice={lattice_for(path)!r}")
     if ext in (".dds", ".ktx2") and format not in CUBE_FORMATS:
-        raise UsageError(f"--format {format} cannot hold a cube map; use one of "
+        raise UsageError(f"--pixel-format {format} cannot hold a cube map; use one of "
                          f"{', '.join(CUBE_FORMATS)}")
     levels = [np.concatenate([c[m] for c in cubes]) for m in range(len(cubes[0]))]
     if ext == ".dds":
@@ -178,7 +178,7 @@ def write_lut(path, lut, format="rg16f", dds_header="dx10", multiscatter=False):
         if lut.shape[2] == 3:
             format = {"rg16f": "rgba16f", "rg32f": "rgba32f"}.get(format, format)
         if format not in LUT_FORMATS:
-            raise UsageError(f"--format {format} is not a LUT format; use rg16f or rg32f")
+            raise UsageError(f"--pixel-format {format} is not a LUT format; use rg16f or rg32f")
         if ext == ".dds":
             write_bytes(path, dds.encode_dds([lut[None]], format, cube=False,
                                              legacy=(dds_header == "legacy"), target=path))
@@ -228,7 +228,7 @@ def write_ltc(path, tables, format="rgba32f"):
     Returns the two paths."""
     ext = table_extension(path, "LTC tables are")
     if format not in ("rgba32f", "rgba16f"):
-        raise UsageError(f"--format {format}: LTC tables are rgba32f or rgba16f")
+        raise UsageError(f"--pixel-format {format}: LTC tables are rgba32f or rgba16f")
     paths = ltc_paths(path)
     for target, table, kind in zip(paths, tables, LTC_TABLE_KINDS):
         attributes = {"envbake:kind": kind, "envbake:axes": LTC_AXES,
@@ -285,7 +285,7 @@ def write_light_texture(path, chain, format="rgba16f", source="<memory>"):
     from ..lighting.light_texture import level_count, prefilter_light
     ext = table_extension(path, "a light texture is")
     if format not in ("rgba16f", "rgba32f"):
-        raise UsageError(f"--format {format}: a light texture is rgba16f or rgba32f")
+        raise UsageError(f"--pixel-format {format}: a light texture is rgba16f or rgba32f")
     attributes = light_texture_attributes(source, len(chain))
     if ext == ".exr":
         full = level_count(*chain[0].shape[:2])
