@@ -38,9 +38,11 @@ from .progress import level_progress
 @click.option("--ltc", is_flag=True, help="Add the LTC tables for polygonal lights (ltc_1, ltc_2).")
 @click.option("--ltc-size", type=click.IntRange(2, 1024), default=64, show_default=True,
               help="Size of the LTC tables.")
+@click.option("--ltc-pixel-format", "ltc_format", type=click.Choice(["rgba32f", "rgba16f"]),
+              default="rgba32f", show_default=True, help="Pixel format of the LTC tables.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
-@click.option("--target", "engine", default=None, type=click.Choice(
+@click.option("--target", "target", default=None, type=click.Choice(
                   ["babylon", "filament", "bevy", "gltf", "cesium", "playcanvas"]),
               help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
                    "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
@@ -63,11 +65,7 @@ from .progress import level_progress
                    "and the others are still baked (exit status 1).")
 @dds_header_option
 @environment_options
-def command(inputs, out_dir, container, pixel_format, old_cube_format, each, size, levels, samples,
-            source_size, clamp, lobe, phong_exponents, bc6h_quality,
-            irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, old_lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, into,
-            gltf_convention, supercompress, dds_header, environment):
+def command(inputs, out_dir, each, old_cube_format, old_lut_format, environment, **fields):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -84,8 +82,15 @@ def command(inputs, out_dir, container, pixel_format, old_cube_format, each, siz
     """
     import envbake
     from envbake.errors import UsageError
-    cube_format = _renamed("--cube-format", old_cube_format, "--pixel-format", pixel_format)
-    lut_format = _renamed("--lut-format", old_lut_format, "--lut-pixel-format", lut_format) or "rg16f"
+    from envbake.pipeline.options import BakeOptions
+    fields["pixel_format"] = _renamed("--cube-format", old_cube_format, "--pixel-format",
+                                      fields["pixel_format"])
+    fields["lut_format"] = _renamed("--lut-format", old_lut_format, "--lut-pixel-format",
+                                    fields["lut_format"]) or "rg16f"
+    environment.pop("decoded_transfer", None)
+    fields["container"] = fields["container"] or "dds"
+    options = BakeOptions.of(**fields, **environment)
+    engine, size, levels = options.target, options.size, options.levels
     target = out_dir
     if each and out_dir is None:
         raise UsageError("--each bakes every input into DIR/<name>/: give DIR with -o/--output")
@@ -115,24 +120,10 @@ def command(inputs, out_dir, container, pixel_format, old_cube_format, each, siz
         if bars[path]:
             bars[path](level, done, total)
 
-    options = dict(format=container or "dds", size=size, levels=levels,
-                   samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
-                   phong_exponents=phong_exponents,
-                   irradiance_size=irradiance_size, irradiance_method=irradiance_method,
-                   bands=bands, window=window, strength=strength, lut_size=lut_size,
-                   lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,
-                   cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
-                   dds_header=dds_header, multitap=int(multitap) if multitap else None,
-                   sanitize=environment["sanitize"], input_space=environment["input_space"],
-                   input_transfer=environment["input_transfer"],
-                   output_space=environment["output_space"], rotate=environment["rotate"],
-                   up=environment["up"], mirror=environment["mirror"],
-                   target=engine, supercompress=supercompress)
     if each:
         return _bake_each(inputs, out_dir, options)
     try:
-        envbake.bake(list(inputs), target, progress=progress, into=into,
-                     gltf_convention=gltf_convention, **options)
+        envbake.bake(list(inputs), target, options, progress)
     finally:
         for bar in bars.values():
             if bar:
@@ -164,7 +155,7 @@ def _bake_each(inputs, out_dir, options):
         from tqdm import tqdm
         bar = tqdm(total=len(inputs), desc="bake --each", unit="input", file=sys.stderr, leave=False)
     try:
-        results = bake_each(inputs, out_dir, **options,
+        results = bake_each(inputs, out_dir, options,
                             done=(lambda path: bar.update(1)) if bar else None)
     finally:
         if bar:

@@ -16,6 +16,7 @@ _LAZY = {
     "prefilter": ("api", "prefilter"),
     "brdf_lut": ("api", "brdf_lut"),
     "bake": ("api", "bake"),
+    "BakeOptions": ("pipeline.options", "BakeOptions"),
     "check": ("api", "check"),
     "CheckResult": ("audit.check", "CheckResult"),
     "set_threads": ("api", "set_threads"),

@@ -24,22 +24,26 @@ from .pipeline.jobs import (SHCoefficients, brdf_lut, disk_irradiance, irradianc
                             ltc_sphere_shade, ltc_tables, ltc_textured_shade, phong_polygon,
                             phong_shade, polygon_irradiance, prefilter, set_threads, sh,
                             shade_environment, sphere_irradiance, textured_irradiance)
+from .pipeline.options import BakeOptions
 from .pipeline.outputs import write_cube
 
 __all__ = ["load_environment", "write_cube", "SHCoefficients", "sh", "irradiance", "prefilter",
-           "brdf_lut", "bake", "check", "set_threads", "ltc_tables", "ltc_shade",
+           "brdf_lut", "bake", "BakeOptions", "check", "set_threads", "ltc_tables", "ltc_shade",
            "polygon_irradiance", "phong_polygon", "phong_shade", "view", "shade_environment",
            "light_texture", "ltc_textured_shade", "ltc_disk_shade", "ltc_sphere_shade",
            "ltc_line_shade", "textured_irradiance", "disk_irradiance", "sphere_irradiance",
            "line_irradiance"]
 
 
-def bake(inputs, out_dir, **options):
-    """Every output of envbake for one or more environments, plus manifest.json."""
+def bake(inputs, out_dir, options=None, progress=None, **keywords):
+    """Every output of envbake for one or more environments (a path, or a list: cube-map
+    arrays), plus manifest.json, into out_dir; returns the manifest. `options` is a
+    BakeOptions (envbake.BakeOptions, the defaults when None) and `keywords` replace its fields:
+    bake("sky.exr", "out/sky", size=128, container="ktx2"). progress(label, level, done, total)."""
     from .pipeline.baking import bake as bake_all
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
-    return bake_all(list(inputs), out_dir, **options)
+    return bake_all(list(inputs), out_dir, options, progress, **keywords)
 
 
 def check(bake, source, **options):

@@ -68,7 +68,6 @@ def page():
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     import envbake
     from envbake import api
-    from envbake.pipeline import baking
     parts = [HEAD]
     names = list(api.__all__) + ["frame_matrix", "CheckResult"]
     for name in names:
@@ -79,11 +78,6 @@ def page():
             signature = "(...)"
         doc = inspect.getdoc(obj) or "(no docstring)"
         parts.append(f"\n### `envbake.{name}{signature}`\n\n```\n{doc}\n```\n")
-        if name == "bake":
-            options = inspect.signature(baking.bake)
-            parts.append("\nThe options of `bake` (keywords, as `envbake/pipeline/baking.py` takes "
-                         f"them; the CLI's `bake` options by the same names):\n\n"
-                         f"```\n{options}\n```\n\n```\n{inspect.getdoc(baking.bake)}\n```\n")
     parts.append(TAIL)
     return "".join(parts)
 

@@ -90,6 +90,8 @@ class CheckResult:
     figures: list = field(default_factory=list)       # [LevelFigure]
     findings: list = field(default_factory=list)      # [detection.Finding]
     passed: bool = True
+    baked_with: Optional[list] = None   # the bake's options (its manifest's BakeOptions) as
+                                        # `envbake bake` options; None for a single file
 
     def to_dict(self):
         return asdict(self)
@@ -526,11 +528,43 @@ def _load_in_frame(source, frame, working_size, load_options):
     return env
 
 
+def baked_options(bake):
+    """The BakeOptions (pipeline/options.py) a bake folder's manifest records, or None: a single
+    file, or a manifest written before envbake recorded them."""
+    from ..pipeline.options import BakeOptions
+    path = os.path.join(os.fspath(bake), "manifest.json")
+    if not os.path.isfile(path):
+        return None
+    try:
+        with open(path, "rb") as f:
+            record = json.loads(f.read().decode("utf-8")).get("options")
+        return BakeOptions.from_record(record) if isinstance(record, dict) else None
+    except (OSError, ValueError, TypeError, AttributeError):
+        return None             # _manifest_files reports a broken manifest
+
+
+# how the source is read, when check's caller leaves an option at its default
+_READ_DEFAULTS = {"sanitize": False, "input_space": None, "working_space": None, "rotate": 0.0,
+                  "up": "y", "mirror": None, "input_transfer": None}
+
+
+def _read_as_baked(load_options, recorded):
+    """load_options, with those left at their defaults taken from the bake's own options (a
+    bake made with --mirror z is read with --mirror z unless told otherwise)."""
+    merged = dict(load_options)
+    for name, value in recorded.environment().items():
+        if merged.get(name, _READ_DEFAULTS[name]) == _READ_DEFAULTS[name]:
+            merged[name] = value
+    return {k: v for k, v in merged.items() if k in load_options or v != _READ_DEFAULTS[k]}
+
+
 def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TOLERANCE,
           detect=False, **load_options):
     """Check a bake folder or file against the definitions evaluated on `source` (any input
     envbake reads; load_options as load_environment's: rotate, up, mirror, sanitize,
-    input_space, working_space). Returns a CheckResult; conventions are detected for every
+    input_space, working_space, input_transfer). A bake folder's manifest records the options it
+    was baked with (BakeOptions): those of reading the source that the caller leaves at their
+    defaults are taken from it. Returns a CheckResult; conventions are detected for every
     file that fails, or for all with detect=True."""
     if not 1 <= samples <= 1 << 20:
         raise UsageError(f"--samples {samples} is out of range 1..1048576")
@@ -539,6 +573,10 @@ def check(bake, source, kind=None, samples=DEFAULT_SAMPLES, tolerance=DEFAULT_TO
     source = os.fspath(source)
     files = bake_files(bake, source, kind)
     result = CheckResult(os.fspath(bake), source, float(tolerance), int(samples))
+    recorded = baked_options(bake) if os.path.isdir(os.fspath(bake)) else None
+    if recorded is not None:
+        load_options = _read_as_baked(load_options, recorded)
+        result.baked_with = recorded.command_line()
     ref = None
     cubes = {id(f): read_cube_file(f) for f in files
              if f.kind in ("specular", "irradiance") and f.form not in PANORAMAS}
