@@ -23,10 +23,10 @@ def files(folder):
 
 def test_the_cli_names_every_option():
     """Every field of BakeOptions is an option of `envbake bake`, named after it."""
-    command = cli.commands["bake"]
-    destinations = {p.name for p in command.params}
-    fields = {f.name for f in dataclasses.fields(BakeOptions)}
-    assert fields <= destinations, fields - destinations
+    from envbake.pipeline.options import option_name
+    flags = {p.name: p.opts for p in cli.commands["bake"].params}
+    for f in dataclasses.fields(BakeOptions):
+        assert option_name(f.name) in flags.get(f.name, ()), f.name
 
 
 def test_keywords_object_and_cli_bake_the_same_bytes(tmp_path):

@@ -4,9 +4,8 @@ keywords), `bake` and its engine targets (pipeline/baking.py read it), the manif
 records it under "options") and `check` (which reads it back from a bake's manifest).
 
 The field names are the API's keywords; the CLI's options are the same names with dashes
-(`irradiance_size` is `--irradiance-size`), except `container` (`--container`),
-`pixel_format` (`--pixel-format`), `lut_format` (`--lut-pixel-format`), `target` and the frame
-options, which are named alike too.
+(`irradiance_size` is `--irradiance-size`), except `strength` (`--window-strength`), `lut_format` and `ltc_format`
+(`--lut-pixel-format`, `--ltc-pixel-format`): option_name says.
 """
 import dataclasses
 import warnings
@@ -15,6 +14,12 @@ from typing import Optional, Tuple
 
 from ..config import IRRADIANCE_SIZE, LUT_SIZE, SH_BANDS, SPECULAR_SIZE
 from ..errors import UsageError
+
+def option_name(field):
+    """The `envbake bake` option of a BakeOptions field."""
+    return {"lut_format": "--lut-pixel-format", "strength": "--window-strength",
+            "ltc_format": "--ltc-pixel-format"}.get(field, "--" + field.replace("_", "-"))
+
 
 # the API's old keyword names, still taken (with a DeprecationWarning, never printed by envbake)
 RENAMED = {"format": "container", "cube_format": "pixel_format"}
@@ -123,10 +128,9 @@ class BakeOptions:
 
     def command_line(self):
         """The `envbake bake` options that make these (the inputs and -o left out)."""
-        cli_names = {"lut_format": "--lut-pixel-format"}
         words = []
         for name, value in self.changed().items():
-            option = cli_names.get(name, "--" + name.replace("_", "-"))
+            option = option_name(name)
             if value is True:
                 words.append(option)
             elif name == "phong_exponents":
