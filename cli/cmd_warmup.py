@@ -55,7 +55,7 @@ JOBS = {
     "api": (("area",), "api_kernels"),     # the Python API's own (api_kernels below)
     "light_texture": ((), ["light-texture", "{dir}/ll.exr", "-o", "{dir}/light.dds"]),
     **{f"area_{shape}": (("area",), ["preview", "{dir}/tables.dds", "--area-light", "--light", shape,
-                                     "-o", f"{{dir}}/area_{shape}.png", "--width", "32"])
+                                     "-o", f"{{dir}}/area_{shape}.png", "--width", "96"])
        for shape in ("textured", "disk", "sphere", "tube")},
 }
 
