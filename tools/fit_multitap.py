@@ -1,4 +1,4 @@
-"""Fit envbake's multi-tap tables (envbake/lighting/multitap_k{2,3,4}.json). Two steps, both
+"""Fit envbake's multi-tap tables (envbake/lighting/tables/multitap_k{2,3,4}.json). Two steps, both
 deterministic (the same tables on every run and machine):
 
 1. per (n.v, roughness) node, the K taps (s, lod, w) whose sum of the chain's kernels is nearest
@@ -24,7 +24,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import multitap_validation as validation  # noqa: E402  (tools/ is not a package)
 from envbake.lighting import multitap  # noqa: E402
 
-FOLDER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "envbake", "lighting")
+FOLDER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "envbake", "lighting", "tables")
 
 
 def _stored(folder, K):

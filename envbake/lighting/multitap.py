@@ -63,7 +63,7 @@ IRLS = 4                       # reweighting rounds for L1
 LEVELS = 6                     # the chain the tables are fitted for (envbake's default)
 POINTS = (768, 512, 256)       # quadrature: from g, from the wide lobe about r, uniform
 S_LOW, S_HIGH = -0.2, 1.2      # the range of a tap's mix factor s
-TABLE_FILE = "multitap_k{K}.json"
+TABLE_FILE = "multitap_k{K}.json"   # in lighting/tables/, written by tools/fit_multitap.py
 
 
 # --------------------------------------------------------------------------- kernels
@@ -610,7 +610,7 @@ def load_table(K):
     """The stored table for K taps: (grid, grid, K, 3) rows (ds, lod, w), and its record."""
     if K not in TAP_COUNTS:
         raise ValueError(f"multi-tap tables exist for K = {', '.join(map(str, TAP_COUNTS))}")
-    text = resources.files(__package__).joinpath(TABLE_FILE.format(K=K)).read_text("utf-8")
+    text = resources.files(__package__).joinpath("tables").joinpath(TABLE_FILE.format(K=K)).read_text("utf-8")
     record = json.loads(text)
     return np.asarray(record["table"], np.float64), record
 

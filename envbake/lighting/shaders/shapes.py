@@ -3,7 +3,7 @@ line for line what lighting/ellipse.py, line.py and textured.py compute on the C
 polygon functions of shaders.py (they use envbakeLtcUv and envbakeClippedFormFactor)."""
 import math
 
-from .line import THIN
+from ..line import THIN
 
 _SHAPES_GLSL = """\
 // envbake: disk, ellipse, sphere, tube and textured-quad lights of unit radiance (Heitz & Hill

@@ -6,7 +6,7 @@ multiply-add per coefficient.
 """
 import math
 
-from .harmonics import normalisation
+from ..harmonics import normalisation
 
 
 def _basis_lines(bands):
@@ -312,8 +312,8 @@ def ltc_functions(language="glsl", size=64):
     """GLSL (4.x / ES 3) or HLSL source of the table lookup, Lambert's form factor of a quad
     and the LTC specular of a quad, as lighting/polygon.py computes them, and Phong over a
     quad (envbakePhongPolygon), as lighting/phong.py does; then the shaped and textured lights
-    (lighting/shape_shaders.py)."""
-    from .shape_shaders import shape_functions
+    (lighting/shaders/shapes.py)."""
+    from .shapes import shape_functions
     src = _LTC_GLSL.format(size=size, scale=repr((size - 1) / size), bias=repr(0.5 / size),
                            inv_two_pi=repr(1.0 / (2.0 * math.pi))) + "\n" + _PHONG_GLSL.format()
     if language == "glsl":
