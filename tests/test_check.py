@@ -80,7 +80,7 @@ def test_each_file_on_its_own(city, tmp_path):
         result = envbake.check(str(root / "bake" / name), source)
         assert result.passed and {f.kind for f in result.figures} == {kind}, name
     exr = tmp_path / "exr"
-    envbake.bake(source, str(exr), format="exr", **BAKE)
+    envbake.bake(source, str(exr), container="exr", **BAKE)
     assert envbake.check(str(exr / "specular.exr"), source).passed
     levels, _ = read_cube_levels(str(root / "bake" / "specular.dds"))
     for level, faces in enumerate(levels):
