@@ -36,7 +36,7 @@ def test_stored_tables(K):
     np.testing.assert_allclose(lod, np.where(keep[..., None], lod, (roughness * (LEVELS - 1))[:, None, None]),
                                atol=1e-6)
     # below roughness 0.1 every node is the dominant direction; a fifth or more keep their fit
-    # (60, 78 and 72 of 256 for K = 2, 3, 4: docs/specular_lookups.md)
+    # (60, 78 and 72 of 256 for K = 2, 3, 4: docs/specular-lookups.md)
     assert not keep[:2].any() and keep.sum() >= GRID * GRID // 5, keep.astype(int)
     np.testing.assert_array_equal(np.round(assemble(np.asarray(record["fitted"]), keep), 6), table)
 
