@@ -5,8 +5,8 @@ import click
 
 from .cmd_prefilter import prefilter_options
 from .cmd_sh import bands_option, strength_option, window_option
-from .options import (CUBE_FORMATS, bc6h_quality_option, dds_header_option, environment_options,
-                      input_stem, say_written, size_option)
+from .options import (CUBE_FORMATS, dds_header_option, deprecated, environment_options,
+                      format_options, input_stem, say_written, size_option)
 from .progress import level_progress
 
 
@@ -16,13 +16,11 @@ from .progress import level_progress
               help="Output directory (made if missing); with --target gltf the .glb or .gltf "
                    "file. Default: <IN's name>/ (gltf: <IN's name>.glb) in the current "
                    "directory.")
-@click.option("--format", "container", type=click.Choice(["dds", "ktx2", "exr"]), default="dds",
-              show_default=True, help="Container of the cube maps and the LUT.")
+@format_options(CUBE_FORMATS, None, bc6h=True,
+                container_help="Container of the cube maps and the LUT (default dds).")
+@click.option("--cube-format", "old_cube_format", type=click.Choice(CUBE_FORMATS), default=None,
+              hidden=True, help="Deprecated: --pixel-format.")
 @prefilter_options
-@click.option("--cube-format", type=click.Choice(CUBE_FORMATS), default=None,
-              help="Pixel format of the cube maps (bc6h: DDS and KTX2; EXR: rgba16f = half, "
-                   "rgba32f = float). Default: rgba16f, or the --target's own.")
-@bc6h_quality_option
 @size_option(32, "Face size of the irradiance map.", name="--irradiance-size")
 @click.option("--irradiance-method", type=click.Choice(["sh", "exact"]), default="sh",
               show_default=True, help="Irradiance from SH, or by direct cosine convolution.")
@@ -31,16 +29,20 @@ from .progress import level_progress
 @strength_option
 @click.option("--lut-size", type=click.IntRange(1, 4096), default=128, show_default=True)
 @click.option("--lut-samples", type=click.IntRange(1, 1 << 20), default=None)
-@click.option("--lut-format", type=click.Choice(["rg16f", "rg32f"]), default="rg16f",
-              show_default=True, help="DDS pixel format of the LUT.")
+@click.option("--lut-pixel-format", "lut_format", type=click.Choice(["rg16f", "rg32f"]), default=None,
+              help="Pixel format of the LUT (default rg16f).")
+@click.option("--lut-format", "old_lut_format", type=click.Choice(["rg16f", "rg32f"]), default=None,
+              hidden=True, help="Deprecated: --lut-pixel-format.")
 @click.option("--multiscatter", is_flag=True, help="LUT for multiple-scattering compensation.")
 @click.option("--cloth", is_flag=True, help="Add the Charlie sheen term to the LUT.")
 @click.option("--ltc", is_flag=True, help="Add the LTC tables for polygonal lights (ltc_1, ltc_2).")
 @click.option("--ltc-size", type=click.IntRange(2, 1024), default=64, show_default=True,
               help="Size of the LTC tables.")
+@click.option("--ltc-pixel-format", "ltc_format", type=click.Choice(["rgba32f", "rgba16f"]),
+              default="rgba32f", show_default=True, help="Pixel format of the LTC tables.")
 @click.option("--multitap", type=click.Choice(["2", "3", "4"]), default=None,
               help="Add envbake's K-tap table (multitapK.<ext>) for envbakeSpecularMultitap.")
-@click.option("--target", "engine", default=None, type=click.Choice(
+@click.option("--target", "target", default=None, type=click.Choice(
                   ["babylon", "filament", "bevy", "gltf", "cesium", "playcanvas"]),
               help="Write the engine's own files instead: babylon (NAME.env + NAME.dds), "
                    "filament (NAME_ibl.ktx + NAME_skybox.ktx), bevy (NAME_diffuse.ktx2 + "
@@ -55,7 +57,7 @@ from .progress import level_progress
               help="--target gltf: write what Babylon.js's loader reads (default), or what "
                    "EXT_lights_image_based's text says (docs/engines-gltf.md).")
 @click.option("--supercompress", type=click.Choice(["zstd"]), default=None,
-              help="Zstandard-supercompress KTX2 levels (--format ktx2; the bevy target does "
+              help="Zstandard-supercompress KTX2 levels (--container ktx2; the bevy target does "
                    "by default).")
 @click.option("--each", is_flag=True,
               help="Bake every input into its own folder DIR/<name>/ (one process, inputs in "
@@ -63,12 +65,7 @@ from .progress import level_progress
                    "and the others are still baked (exit status 1).")
 @dds_header_option
 @environment_options
-def command(inputs, out_dir, container, each, size, levels, samples, source_size, clamp, lobe,
-            phong_exponents, method, cube_format,
-            bc6h_quality,
-            irradiance_size, irradiance_method, bands, window, strength, lut_size, lut_samples,
-            lut_format, multiscatter, cloth, ltc, ltc_size, multitap, engine, into,
-            gltf_convention, supercompress, dds_header, environment):
+def command(inputs, out_dir, each, old_cube_format, old_lut_format, environment, **fields):
     """Bake IN into DIR: sh.json, irradiance, specular, brdf_lut and manifest.json.
 
     Without -o, bakes into <IN's name>/ in the current directory. Several inputs make
@@ -77,14 +74,23 @@ def command(inputs, out_dir, container, each, size, levels, samples, source_size
     \b
       $ envbake bake sky.hdr
       $ envbake bake data_synthetic/sky_sun.hdr -o out/sky
-      $ envbake bake a.exr b.exr -o out/probes --format exr --size 128
-      $ envbake bake sky.hdr -o out/sky --format ktx2 --cube-format bc6h
+      $ envbake bake a.exr b.exr -o out/probes --container exr --size 128
+      $ envbake bake sky.hdr -o out/sky --container ktx2 --pixel-format bc6h
       $ envbake bake sky.hdr -o out/babylon --target babylon
       $ envbake bake sky.hdr --target gltf --into helmet.glb -o helmet_lit.glb
       $ envbake bake hdri/*.exr --each -o out/probes
     """
     import envbake
     from envbake.errors import UsageError
+    from envbake.pipeline.options import BakeOptions
+    fields["pixel_format"] = _renamed("--cube-format", old_cube_format, "--pixel-format",
+                                      fields["pixel_format"])
+    fields["lut_format"] = _renamed("--lut-format", old_lut_format, "--lut-pixel-format",
+                                    fields["lut_format"]) or "rg16f"
+    environment.pop("decoded_transfer", None)
+    fields["container"] = fields["container"] or "dds"
+    options = BakeOptions.of(**fields, **environment)
+    engine, size, levels = options.target, options.size, options.levels
     target = out_dir
     if each and out_dir is None:
         raise UsageError("--each bakes every input into DIR/<name>/: give DIR with -o/--output")
@@ -114,29 +120,27 @@ def command(inputs, out_dir, container, each, size, levels, samples, source_size
         if bars[path]:
             bars[path](level, done, total)
 
-    options = dict(format=container, size=size, levels=levels,
-                   samples=samples, source_size=source_size, clamp=clamp, lobe=lobe,
-                   phong_exponents=phong_exponents, method=method,
-                   irradiance_size=irradiance_size, irradiance_method=irradiance_method,
-                   bands=bands, window=window, strength=strength, lut_size=lut_size,
-                   lut_samples=lut_samples, multiscatter=multiscatter, cloth=cloth, ltc=ltc, ltc_size=ltc_size,
-                   cube_format=cube_format, bc6h_quality=bc6h_quality, lut_format=lut_format,
-                   dds_header=dds_header, multitap=int(multitap) if multitap else None,
-                   sanitize=environment["sanitize"], input_space=environment["input_space"],
-                   input_transfer=environment["input_transfer"],
-                   output_space=environment["output_space"], rotate=environment["rotate"],
-                   up=environment["up"], mirror=environment["mirror"],
-                   target=engine, supercompress=supercompress)
     if each:
         return _bake_each(inputs, out_dir, options)
     try:
-        envbake.bake(list(inputs), target, progress=progress, into=into,
-                     gltf_convention=gltf_convention, **options)
+        envbake.bake(list(inputs), target, options, progress)
     finally:
         for bar in bars.values():
             if bar:
                 bar.close()
     say_written(out_dir, target if engine == "gltf" else target + "/")
+
+
+def _renamed(old_name, old, new_name, new):
+    """The value of an option under its new name, or under its old one (with a deprecation line)."""
+    if old is None:
+        return new
+    from envbake.errors import UsageError
+    deprecated(f"{old_name} {old}", f"{new_name} {old}")
+    if new is not None and new != old:
+        raise UsageError(f"{new_name} {new} and the old {old_name} {old} disagree: give "
+                         f"{new_name} only")
+    return old
 
 
 def _bake_each(inputs, out_dir, options):
@@ -151,7 +155,7 @@ def _bake_each(inputs, out_dir, options):
         from tqdm import tqdm
         bar = tqdm(total=len(inputs), desc="bake --each", unit="input", file=sys.stderr, leave=False)
     try:
-        results = bake_each(inputs, out_dir, **options,
+        results = bake_each(inputs, out_dir, options,
                             done=(lambda path: bar.update(1)) if bar else None)
     finally:
         if bar:

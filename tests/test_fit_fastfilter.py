@@ -22,7 +22,7 @@ def check(folder, count, levels):
 
 
 def test_the_fit_reproduces_the_stored_taps():
-    done = check(os.path.join(REPO, "envbake", "lighting"), 2, "1,3")
+    done = check(os.path.join(REPO, "envbake", "lighting", "tables"), 2, "1,3")
     assert done.returncode == 0 and "0 words differ" in done.stdout, (done.stdout, done.stderr)
 
 

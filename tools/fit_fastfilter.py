@@ -1,4 +1,4 @@
-"""Fit the runtime probe filter's taps (envbake/lighting/fastfilter_256x6.npz; the method is in
+"""Fit the runtime probe filter's taps (envbake/lighting/tables/fastfilter_256x6.npz; the method is in
 envbake/lighting/fastfilter.py): for every texel of 1/8 of a face of every level >= 1, the taps
 into the B-spline pyramid (sphere/bspline.py) whose sum is nearest to the level's GGX kernel.
 
@@ -47,7 +47,7 @@ from envbake.lighting.specular import roughness_of_levels
 from envbake.sphere import bspline
 from envbake.sphere.geometry import cube_directions, cube_solid_angles
 
-FOLDER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "envbake", "lighting")
+FOLDER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "envbake", "lighting", "tables")
 SIZE, LEVELS = fastfilter.TABLE_SIZE, fastfilter.TABLE_LEVELS
 # per level: taps (within the read budget, fastfilter.Tables.reads), the measure's eps and p,
 # and the candidates' radius in texel spacings of each pyramid level

@@ -47,7 +47,7 @@ from ..errors import UsageError
 from ..sphere import bspline
 from ..sphere.geometry import cube_solid_angles
 
-TABLE_FILE = "fastfilter_{size}x{levels}.npz"
+TABLE_FILE = "fastfilter_{size}x{levels}.npz"   # in lighting/tables/, by tools/fit_fastfilter.py
 TABLE_SIZE, TABLE_LEVELS = 256, 6           # the chain the shipped tables are fitted for
 FIRST_ATOM_LEVEL, LAST_ATOM_LEVEL = 2, 7    # taps read these pyramid levels
 READ_BUDGET = 128                           # texture reads per texel, every level
@@ -191,7 +191,7 @@ class Tables:
 def load_tables(size=TABLE_SIZE, levels=TABLE_LEVELS):
     """The shipped tables of a (size, levels) chain (UsageError when there are none)."""
     check_chain(size, levels)
-    path = resources.files(__package__).joinpath(TABLE_FILE.format(size=size, levels=levels))
+    path = resources.files(__package__).joinpath("tables", TABLE_FILE.format(size=size, levels=levels))
     return Tables.from_bytes(path.read_bytes())
 
 
