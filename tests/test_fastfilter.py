@@ -112,7 +112,7 @@ def test_prefilter_fast_refuses_what_its_tables_do_not_hold(tmp_path, options, m
     assert os.listdir(tmp_path) == []
 
 
-@pytest.mark.parametrize("options", [("--levels", "7"), ("--format", "exr"), ("--target", "babylon")])
+@pytest.mark.parametrize("options", [("--levels", "7"), ("--container", "exr"), ("--target", "babylon")])
 def test_bake_fast_refuses_before_writing(tmp_path, options):
     r = invoke("bake", SUN, "--method", "fast", "-o", tmp_path / "out", *options)
     assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
