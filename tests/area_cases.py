@@ -31,12 +31,17 @@ def _placement(rng, k):
         d[2] = rng.uniform(-0.2, 0.15)                           # across the horizon
     d /= np.linalg.norm(d)
     centre = d * rng.uniform(1.0, 3.0)
+    return (r, NoV, centre) + light_axes(rng, d)
+
+
+def light_axes(rng, d):
+    """Two unit axes of a light whose centre lies along d (unit): e1 random across d, e2
+    across both, tilted towards d by up to 0.8 radians."""
     e1 = np.cross(d, rng.normal(size=3))
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(d, e1)
     tilt = rng.uniform(-0.8, 0.8)
-    e2 = math.cos(tilt) * e2 + math.sin(tilt) * d
-    return r, NoV, centre, e1, e2
+    return e1, math.cos(tilt) * e2 + math.sin(tilt) * d
 
 
 def shape_cases(kind, count=COUNT, seed=0):

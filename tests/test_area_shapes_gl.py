@@ -12,6 +12,7 @@ import pytest
 import envbake
 from envbake.io.dds import read_dds
 
+from area_cases import light_axes
 from clients import executable
 from conftest import invoke
 from gl_client import GL
@@ -80,11 +81,7 @@ def shape_cases(seed=5, per_kind=48):
                 d[2] = rng.uniform(-0.15, 0.15)                  # across the horizon
             d /= np.linalg.norm(d)
             c = d * rng.uniform(1.0, 3.0)
-            e1 = np.cross(d, rng.normal(size=3))
-            e1 /= np.linalg.norm(e1)
-            e2 = np.cross(d, e1)
-            tilt = rng.uniform(-0.8, 0.8)
-            e2 = math.cos(tilt) * e2 + math.sin(tilt) * d
+            e1, e2 = light_axes(rng, d)
             size = rng.uniform(0.15, 0.8)
             if kind == "disk":
                 shape = (c, size * e1, size * rng.uniform(0.3, 1.0) * e2)
